@@ -1,0 +1,80 @@
+"""The ``fabric-dolfinx`` command: ``list``, ``run SCENE --out DIR [options]``, ``run SCENE --help``.
+
+Every scene writes DIR/results.json (SI units; the configuration and the versions used),
+PNG plots and XDMF fields.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+
+def _scenes():
+    from .scenes import registry
+    return registry()
+
+
+def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    top = argparse.ArgumentParser(prog="fabric-dolfinx", description=__doc__.splitlines()[0])
+    sub = top.add_subparsers(dest="cmd")
+    sub.add_parser("list", help="the scenes, one line each")
+    runp = sub.add_parser("run", help="run a scene", add_help=False)
+    runp.add_argument("scene", nargs="?")
+    if not argv or argv[0] not in ("list", "run"):
+        top.print_help()
+        return 0 if not argv or argv[0] in ("-h", "--help") else 2
+    scenes = _scenes()
+    if argv[0] == "list":
+        for name, mod in scenes.items():
+            print(f"{name:20s} {mod.SUMMARY}")
+        return 0
+    rest = argv[1:]
+    if not rest or rest[0].startswith("-"):
+        print("usage: fabric-dolfinx run SCENE --out DIR [options]; scenes: " + ", ".join(scenes),
+              file=sys.stderr)
+        return 2
+    name = rest[0]
+    if name not in scenes:
+        print(f"fabric-dolfinx: unknown scene {name!r}; known scenes:", file=sys.stderr)
+        for n, mod in scenes.items():
+            print(f"  {n:20s} {mod.SUMMARY}", file=sys.stderr)
+        return 2
+    mod = scenes[name]
+    sp = argparse.ArgumentParser(prog=f"fabric-dolfinx run {name}", description=mod.__doc__)
+    sp.add_argument("--out", type=Path, default=Path("results") / name,
+                    help="output folder (results.json, PNG, XDMF); default results/SCENE")
+    sp.add_argument("--quiet", action="store_true", help="no progress output")
+    mod.add_arguments(sp)
+    args = sp.parse_args(rest[1:])
+    return run_scene(mod, args)
+
+
+def run_scene(mod, args) -> int:
+    from mpi4py import MPI
+    from . import post
+    comm = MPI.COMM_WORLD
+    out = Path(args.out)
+    if comm.rank == 0:
+        out.mkdir(parents=True, exist_ok=True)
+    comm.barrier()
+    log = post.Progress(comm, quiet=args.quiet)
+    log(f"scene {mod.NAME} -> {out} on {comm.size} rank(s)")
+    t0 = time.perf_counter()
+    try:
+        res = mod.run(args, out, log)
+    except ValueError as e:
+        if comm.rank == 0:
+            print(f"fabric-dolfinx run {mod.NAME}: {e}", file=sys.stderr)
+        return 2
+    res = {"scene": mod.NAME, **res, **post.metadata(comm),
+           "total_wall_time_s": time.perf_counter() - t0}
+    post.write_json(out / "results.json", res, comm)
+    log(f"wrote {out / 'results.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,233 @@
+"""dolfinx 0.5 / 0.9 (/ 0.10) differences, and nothing else.
+
+Every other module imports dolfinx features that changed between releases from here, so a new
+dolfinx release touches this one file.
+"""
+from __future__ import annotations
+
+import numpy as np
+import ufl
+import basix
+import dolfinx
+import dolfinx.fem
+import dolfinx.fem.petsc
+import dolfinx.geometry
+import dolfinx.mesh
+
+DOLFINX_VERSION = dolfinx.__version__
+_V = tuple(int(p) for p in DOLFINX_VERSION.split(".")[:2])
+NEW_API = _V >= (0, 7)          # basix.ufl elements, fem.functionspace, Expression.eval(mesh, ...)
+
+if NEW_API:
+    import basix.ufl
+
+
+def versions() -> dict:
+    """Versions of the FEniCSx stack in use (for results.json)."""
+    from petsc4py import PETSc
+    return {"dolfinx": DOLFINX_VERSION, "ufl": getattr(ufl, "__version__", "?"),
+            "basix": basix.__version__,
+            "petsc": "%d.%d.%d" % PETSc.Sys.getVersion()}
+
+
+# ------------------------------------------------------------------------------------- spaces
+def _cell_name(mesh) -> str:
+    return mesh.ufl_cell().cellname()
+
+
+def functionspace(mesh, family: str, degree: int, shape: tuple = ()):
+    """Lagrange/DG space: ``shape`` () scalar, (n,) vector, (n, m) tensor."""
+    if NEW_API:
+        el = basix.ufl.element(family, _cell_name(mesh), degree,
+                               shape=shape if shape else None)
+        return dolfinx.fem.functionspace(mesh, el)
+    cell = mesh.ufl_cell()
+    if shape == ():
+        el = ufl.FiniteElement(family, cell, degree)
+    elif len(shape) == 1:
+        el = ufl.VectorElement(family, cell, degree, dim=shape[0])
+    else:
+        el = ufl.TensorElement(family, cell, degree, shape=shape)
+    return dolfinx.fem.FunctionSpace(mesh, el)
+
+
+def quadrature_points(mesh, degree: int) -> np.ndarray:
+    """Reference points (n, tdim) of the default scheme FFCx uses for ``quadrature_degree``."""
+    ct = getattr(basix.CellType, _cell_name(mesh))
+    pts, _ = basix.make_quadrature(ct, degree)
+    return pts
+
+
+def quadrature_space(mesh, degree: int, shape: tuple = ()):
+    """Quadrature space of the default scheme at ``degree``; ``shape`` as in functionspace."""
+    if NEW_API:
+        el = basix.ufl.quadrature_element(_cell_name(mesh), value_shape=shape,
+                                          scheme="default", degree=degree)
+        return dolfinx.fem.functionspace(mesh, el)
+    cell = mesh.ufl_cell()
+    if shape == ():
+        el = ufl.FiniteElement("Quadrature", cell, degree, quad_scheme="default")
+    elif len(shape) == 1:
+        el = ufl.VectorElement("Quadrature", cell, degree, dim=shape[0],
+                               quad_scheme="default")
+    else:
+        el = ufl.TensorElement("Quadrature", cell, degree, shape=shape,
+                               quad_scheme="default")
+    return dolfinx.fem.FunctionSpace(mesh, el)
+
+
+def quadrature_measure(mesh, degree: int, subdomain_data=None, name: str = "dx"):
+    """Measure whose points are those of :func:`quadrature_space` at the same degree."""
+    md = {"quadrature_degree": degree, "quadrature_scheme": "default"}
+    return ufl.Measure(name, domain=mesh, subdomain_data=subdomain_data, metadata=md)
+
+
+# -------------------------------------------------------------------------------------- forms
+def form(expr, form_compiler_options=None, jit_options=None):
+    """fem.form; the option keywords were ``form_compiler_params``/``jit_params`` before 0.6."""
+    fco, jo = dict(form_compiler_options or {}), dict(jit_options or {})
+    if _V >= (0, 6):
+        return dolfinx.fem.form(expr, form_compiler_options=fco, jit_options=jo)
+    return dolfinx.fem.form(expr, form_compiler_params=fco, jit_params=jo)
+
+
+# --------------------------------------------------------------------------------- expressions
+def expression(expr, points: np.ndarray):
+    """Compile a UFL expression at reference points (compiled once; evaluate with eval_expression)."""
+    return dolfinx.fem.Expression(expr, points)
+
+
+def eval_expression(expr, mesh, cells: np.ndarray) -> np.ndarray:
+    """Values (ncells, npoints * value_size) of a compiled Expression on ``cells``."""
+    if NEW_API:
+        out = expr.eval(mesh, cells)
+    else:
+        out = expr.eval(cells)
+    return np.asarray(out).reshape(len(cells), -1)
+
+
+def expr_domain(expr):
+    """The mesh domain of a UFL expression, or None (pure constants)."""
+    try:
+        from ufl.domain import extract_unique_domain
+        return extract_unique_domain(expr)
+    except ImportError:
+        return expr.ufl_domain()
+
+
+# ------------------------------------------------------------------------------------ vectors
+def petsc_vec(f):
+    """The PETSc Vec that wraps a Function's values."""
+    return f.x.petsc_vec if hasattr(f.x, "petsc_vec") else f.vector
+
+
+def apply_lifting(b, a_forms, bcs, x0, alpha: float):
+    """``b -= alpha * A (g - x0)`` for Dirichlet data, keyword renamed scale -> alpha."""
+    try:
+        dolfinx.fem.petsc.apply_lifting(b, a_forms, bcs=bcs, x0=x0, alpha=alpha)
+    except TypeError:
+        dolfinx.fem.petsc.apply_lifting(b, a_forms, bcs=bcs, x0=x0, scale=alpha)
+
+
+def set_bc(b, bcs, x0=None, alpha: float = 1.0):
+    """Set Dirichlet rows of ``b`` to ``alpha * (g - x0)``."""
+    try:
+        dolfinx.fem.petsc.set_bc(b, bcs, x0, alpha=alpha)
+    except TypeError:
+        dolfinx.fem.petsc.set_bc(b, bcs, x0, scale=alpha)
+
+
+def dirichletbc(value, dofs, V=None):
+    """fem.dirichletbc; ``value`` a Function (V None) or a numpy constant with its space V."""
+    if V is None:
+        return dolfinx.fem.dirichletbc(value, dofs)
+    return dolfinx.fem.dirichletbc(np.asarray(value, dtype=dolfinx.default_scalar_type
+                                              if hasattr(dolfinx, "default_scalar_type")
+                                              else np.float64), dofs, V)
+
+
+def scalar_type():
+    return getattr(dolfinx, "default_scalar_type", None) or np.float64
+
+
+# ----------------------------------------------------------------------------------- geometry
+def bb_tree(mesh, dim: int):
+    if hasattr(dolfinx.geometry, "bb_tree"):
+        return dolfinx.geometry.bb_tree(mesh, dim)
+    return dolfinx.geometry.BoundingBoxTree(mesh, dim)
+
+
+def cells_at_points(mesh, points: np.ndarray) -> np.ndarray:
+    """One local cell per point (-1 where the point is not on this rank); points (n, 3)."""
+    tree = bb_tree(mesh, mesh.topology.dim)
+    pts = np.ascontiguousarray(points, dtype=np.float64)
+    cand = dolfinx.geometry.compute_collisions_points(tree, pts) if hasattr(
+        dolfinx.geometry, "compute_collisions_points") else \
+        dolfinx.geometry.compute_collisions(tree, pts)
+    coll = dolfinx.geometry.compute_colliding_cells(mesh, cand, pts)
+    out = np.full(len(pts), -1, dtype=np.int32)
+    for i in range(len(pts)):
+        c = coll.links(i)
+        if len(c):
+            out[i] = c[0]
+    return out
+
+
+def num_owned_cells(mesh) -> int:
+    return mesh.topology.index_map(mesh.topology.dim).size_local
+
+
+def mesh_geometry_dofmap(mesh) -> np.ndarray:
+    """Geometry dofmap as an (ncells, nnodes) array."""
+    dm = mesh.geometry.dofmap
+    if hasattr(dm, "array"):            # 0.5: AdjacencyList
+        n = len(dm.links(0))
+        return dm.array.reshape(-1, n)
+    return np.asarray(dm)
+
+
+# --------------------------------------------------------------------------------------- gmsh
+def model_to_mesh(model, comm, rank: int, gdim: int):
+    """(mesh, cell_tags, facet_tags) from a gmsh model; collective: call on every rank."""
+    from dolfinx.io import gmshio
+    out = gmshio.model_to_mesh(model, comm, rank, gdim=gdim)
+    if hasattr(out, "mesh"):            # 0.10 MeshData
+        return out.mesh, out.cell_tags, out.facet_tags
+    return out[0], out[1], out[2]
+
+
+def xdmf_file(comm, path, mode="w"):
+    from dolfinx.io import XDMFFile
+    return XDMFFile(comm, str(path), mode)
+
+
+# -------------------------------------------------------------------------------- dofmaps
+def cell_dofs(V) -> np.ndarray:
+    """Dofmap of V as an (ncells incl. ghosts, ndofs per cell) array of block indices."""
+    dl = V.dofmap.list
+    if hasattr(dl, "array"):            # 0.5: AdjacencyList
+        n = V.dofmap.dof_layout.num_dofs
+        return dl.array.reshape(-1, n)
+    return np.asarray(dl)
+
+
+def element_degree(V) -> int:
+    """Polynomial degree of the element of V."""
+    el = V.ufl_element()
+    d = el.degree
+    return int(d() if callable(d) else d)
+
+
+def interpolate(f, fn):
+    """f.interpolate(fn) for a Python callable x (3, n) -> values (vs, n)."""
+    f.interpolate(fn)
+
+
+def create_mesh(comm, cells: np.ndarray, x: np.ndarray, cell: str, gdim: int, degree: int = 1):
+    """Mesh from a cell-vertex array and coordinates (n, gdim); a surface mesh when gdim > tdim."""
+    if NEW_API:
+        domain = ufl.Mesh(basix.ufl.element("Lagrange", cell, degree, shape=(gdim,)))
+    else:
+        domain = ufl.Mesh(ufl.VectorElement("Lagrange", ufl.Cell(cell, geometric_dimension=gdim),
+                                            degree, dim=gdim))
+    return dolfinx.mesh.create_mesh(comm, cells, x, domain)

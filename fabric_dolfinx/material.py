@@ -1,0 +1,269 @@
+"""Materials bound to a mesh: the law + its quadrature state, handed to the user's UFL forms.
+
+Usage inside any dolfinx script (u a vector Function, v a test function)::
+
+    mat = FabricMaterial(mesh, params.table1_shear(), u)
+    R = mat.internal_work(v) - external_work          # residual, N·m
+    J = ufl.derivative(R, u, du)                     # consistent tangent
+    ...  after each converged load step:  mat.commit()
+
+``mat.dx`` is the measure at the material's quadrature degree (use it for every integral that
+reads quadrature data); ``mat.cauchy`` [Pa] and ``mat.piola`` [N/m] are UFL expressions.
+"""
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import ufl
+from mpi4py import MPI
+
+from . import compat, law
+from .params import FabricParams, OrthotropicParams, check_yarn_vectors
+from .quadrature import QuadratureMap
+
+log = logging.getLogger("fabric_dolfinx")
+
+FORMS = ("total", "incremental", "single-frame")
+
+
+def default_quadrature_degree(V) -> int:
+    """2×2 Gauss for Q1, one point for P1 triangles; 2p (quads) / 2(p−1) (simplices) in general."""
+    p = compat.element_degree(V)
+    cell = V.mesh.ufl_cell().cellname()
+    if cell in ("quadrilateral", "hexahedron"):
+        return 2 * p
+    return max(1, 2 * (p - 1))
+
+
+class _StateMaterial:
+    """Committed quadrature state + the compiled trial expressions that replace it on commit."""
+
+    def __init__(self, mesh, u, quadrature_degree):
+        self.mesh = mesh
+        self.u = u
+        V = u.function_space
+        if quadrature_degree is None:
+            quadrature_degree = default_quadrature_degree(V)
+        self.qmap = QuadratureMap(mesh, quadrature_degree)
+        self.dx = self.qmap.dx
+        self._updates = []          # (compiled trial expression, committed Function, scratch)
+        self.F = ufl.Identity(mesh.geometry.dim) + ufl.grad(u)
+
+    def _state(self, shape, name, trial_expr):
+        """A committed state Function and the trial expression that is committed into it."""
+        f = self.qmap.function(shape, name)
+        self._pending.append((f, trial_expr))
+        return f
+
+    def _compile_updates(self):
+        for f, expr in self._pending:
+            scratch = self.qmap.function(tuple(f.ufl_shape), f.name + "_trial")
+            self._updates.append((self.qmap.compile(expr), f, scratch))
+        self._pending = []
+
+    def commit(self):
+        """Accept the current u: the trial state becomes the committed state.
+
+        Every trial value is evaluated first and copied only when all are finite, so a failed
+        state never corrupts the committed one (a ValueError is raised instead)."""
+        for compiled, _, scratch in self._updates:
+            self.qmap.evaluate(compiled, scratch)
+        bad = [f.name for _, f, s in self._updates if not np.all(np.isfinite(s.x.array))]
+        bad = self.mesh.comm.allreduce(bad, op=MPI.SUM)
+        if bad:
+            raise ValueError(f"commit refused: non-finite trial state in {sorted(set(bad))}")
+        for _, f, scratch in self._updates:
+            f.x.array[:] = scratch.x.array
+
+    def revert(self):
+        """Nothing to undo: trial values are functions of u, the committed state is untouched
+        until :meth:`commit`. Restoring u restores the trial state."""
+
+    def internal_work(self, v):
+        """∫ P : ∇v dA over the reference mesh [N·m] (per unit virtual displacement)."""
+        return ufl.inner(self.piola, ufl.grad(v)) * self.dx
+
+    def tangent(self, residual, du=None):
+        """Consistent tangent of a residual form by ufl.derivative."""
+        if du is None:
+            du = ufl.TrialFunction(self.u.function_space)
+        return ufl.derivative(residual, self.u, du)
+
+
+class FabricMaterial(_StateMaterial):
+    """The non-orthogonal law (Yu et al. 2002) on a 2D or surface (3D) mesh.
+
+    mesh, u : dolfinx mesh and displacement Function [m] (vector, gdim components).
+    params : FabricParams.
+    warp0, weft0 : initial yarn vectors ã0, b̃0 [m] — constants, UFL expressions of x, or
+        Lagrange/DG/quadrature Functions (default params.warp0_m, params.weft0_m).
+    form : "total" (default; hyperelastic total form), "incremental" (Eqs. 31–32, one force per
+        yarn family; ``increment`` "log" exact or "linear" first order), "single-frame" (the
+        stored stress in one frame attached to ã, as a plain VUMAT port would).
+    quadrature_degree : default 2×2 Gauss on Q1, 1 point on P1.
+    """
+
+    def __init__(self, mesh, params: FabricParams, u, warp0=None, weft0=None, form="total",
+                 increment="log", quadrature_degree=None):
+        if not isinstance(params, FabricParams):
+            raise ValueError(f"params must be a FabricParams, got {type(params).__name__}")
+        if form not in FORMS:
+            raise ValueError(f"form must be one of {FORMS}, got {form!r}")
+        if increment not in law.INCREMENTS:
+            raise ValueError(f"increment must be one of {law.INCREMENTS}, got {increment!r}")
+        gdim, tdim = mesh.geometry.dim, mesh.topology.dim
+        if tdim != 2 or gdim not in (2, 3):
+            raise ValueError(f"mesh must be 2D (gdim 2) or a surface in 3D (tdim 2, gdim 3), got tdim={tdim}, gdim={gdim}")
+        if tuple(u.ufl_shape) != (gdim,):
+            raise ValueError(f"u must be a vector Function with {gdim} components, got shape {u.ufl_shape}")
+        super().__init__(mesh, u, quadrature_degree)
+        self.params, self.form, self.increment = params, form, increment
+        self.surface = gdim == 3
+        self._pending = []
+        q = self.qmap
+        self.warp0 = q.function((gdim,), "warp0")
+        self.weft0 = q.function((gdim,), "weft0")
+        q.set_from(self.warp0, self._pad(params.warp0_m if warp0 is None else warp0, gdim))
+        q.set_from(self.weft0, self._pad(params.weft0_m if weft0 is None else weft0, gdim))
+        self.normal0 = ufl.CellNormal(mesh) if self.surface else None
+        self._validate_vectors()
+
+        F, a0, b0 = self.F, self.warp0, self.weft0
+        kin = self.kin = law.Kinematics(F, a0, b0)
+        c = params.thickness_m
+        extra = ufl.zero((gdim, gdim))
+        if params.shear_regularisation_N_per_m > 0.0:
+            extra = extra + law.regularisation_piola(kin, params)
+        if params.resin_modulus_Pa > 0.0:
+            extra = extra + law.resin_piola(F, params, a0, b0, self.normal0)
+
+        if form == "total":
+            self.forces = law.yarn_forces(kin, params)
+            yarn_P = law.yarn_piola(kin, self.forces)
+            yarn_sigma = law.yarn_cauchy(kin, self.forces, c)
+        else:
+            a_c = self._state((gdim,), "warp", kin.a)
+            b_c = self._state((gdim,), "weft", kin.b)
+            q.set_from(a_c, self.warp0)
+            q.set_from(b_c, self.weft0)
+            self.warp_committed, self.weft_committed = a_c, b_c
+            if form == "incremental":
+                T_c = self.qmap.function((3,), "yarn_forces")
+                self.forces = law.incremental_forces(kin, params, a_c, b_c, T_c, increment)
+                self._pending.append((T_c, ufl.as_vector(self.forces)))
+                self.forces_committed = T_c
+                yarn_P = law.yarn_piola(kin, self.forces)
+                yarn_sigma = law.yarn_cauchy(kin, self.forces, c)
+            else:
+                s_c = self.qmap.function((3,), "frame_stress")
+                s, yarn_sigma = law.single_frame_stress(kin, params, a_c, b_c, s_c)
+                self._pending.append((s_c, s))
+                self.stress_committed = s_c
+                yarn_P = law.frame_piola(kin, s, c)
+                self.forces = None
+        self.piola = yarn_P + extra
+        self.cauchy = law.cauchy_from_piola(self.piola, F, kin, c)
+        self.yarn_cauchy = yarn_sigma
+        self._compile_updates()
+        self._warn_singular()
+
+    @staticmethod
+    def _pad(value, gdim):
+        if isinstance(value, (tuple, list, np.ndarray)):
+            v = np.asarray(value, dtype=float)
+            if v.ndim == 1 and v.size < gdim:
+                v = np.concatenate([v, np.zeros(gdim - v.size)])
+            if v.ndim != 1 or v.size != gdim:
+                raise ValueError(f"yarn vector must have {gdim} components (m), got shape {v.shape}")
+            return v
+        return value
+
+    def _validate_vectors(self):
+        q = self.qmap
+        a = q.values(self.warp0)
+        b = q.values(self.weft0)
+        err = None
+        try:
+            if a.size:
+                check_yarn_vectors(a, b, "warp0", "weft0")
+        except ValueError as e:
+            err = str(e)
+        if err is None and self.surface and a.size:
+            nrm = q.function((3,), "normal0")
+            q.evaluate(q.compile(self.normal0), nrm)
+            n = q.values(nrm)
+            for name, v in (("warp0", a), ("weft0", b)):
+                dev = np.abs(np.sum(v * n, axis=1)) / np.linalg.norm(v, axis=1)
+                if dev.max() > 1e-6:
+                    err = (f"{name} must be tangent to the surface mesh (|cos| to the normal "
+                           f"<= 1e-6), got {dev.max():.3g}")
+                    break
+        errs = [e for e in self.mesh.comm.allgather(err) if e]
+        if errs:
+            raise ValueError(errs[0])
+
+    def _warn_singular(self):
+        p = self.params
+        if p.resin_modulus_Pa == 0.0 and p.shear_regularisation_N_per_m == 0.0:
+            a = self.qmap.values(self.warp0)
+            b = self.qmap.values(self.weft0)
+            cos = np.abs(np.sum(a * b, axis=1)) / (np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1)) if a.size else np.ones(1)
+            if self.mesh.comm.allreduce(float(cos.min()), op=MPI.MIN) < 1e-8:
+                log.warning("FabricMaterial: E_M = 0 and shear_regularisation_N_per_m = 0 with "
+                            "orthogonal yarns: the tangent of the undeformed fabric is singular "
+                            "in shear; set a small shear_regularisation_N_per_m or use a load ramp")
+
+    # ----------------------------------------------------------------- derived fields (UFL)
+    def yarn_angle_deg(self):
+        """Current angle between warp and weft [deg]."""
+        return self.kin.yarn_angle_deg()
+
+    def shear_angle_deg(self):
+        """90° − yarn angle [deg]."""
+        return self.kin.shear_angle_deg()
+
+    def yarn_strains(self):
+        """Log strains (ε_α, ε_γ, ε_⊥) of warp, weft and the fictitious yarn (UFL vector)."""
+        return ufl.as_vector(self.kin.eps)
+
+    def warp(self):
+        """Current warp vector ã = F·ã0 [m]."""
+        return self.kin.a
+
+    def weft(self):
+        """Current weft vector b̃ = F·b̃0 [m]."""
+        return self.kin.b
+
+    def energy_density(self):
+        """Stored energy per reference area [J/m²] (total form; constant or sharp Ẽb)."""
+        return law.total_energy(self.F, self.warp0, self.weft0, self.params, self.normal0)
+
+
+class OrthotropicMaterial(_StateMaterial):
+    """Reference law: plane-stress orthotropic elasticity, axes turned by R (Green–Naghdi), 2D."""
+
+    def __init__(self, mesh, params: OrthotropicParams, u, quadrature_degree=None):
+        if not isinstance(params, OrthotropicParams):
+            raise ValueError(f"params must be OrthotropicParams, got {type(params).__name__}")
+        if mesh.geometry.dim != 2 or mesh.topology.dim != 2:
+            raise ValueError("OrthotropicMaterial: mesh must be 2D (gdim 2, tdim 2)")
+        super().__init__(mesh, u, quadrature_degree)
+        self.params = params
+        self._pending = []
+        F = self.F
+        F_c = self._state((2, 2), "F_committed", F)
+        self.qmap.fill(F_c, np.eye(2))
+        s_c = self.qmap.function((3,), "axis_stress")
+        e_c = self.qmap.function((3,), "axis_strain")
+        s, e, sig, Q = law.orthotropic_update(F, F_c, s_c, e_c, params)
+        self._pending += [(s_c, s), (e_c, e)]
+        self.axis_stress, self.axis_strain = s, e
+        self.axes = Q
+        self.cauchy = sig
+        self.piola = law.orthotropic_piola(F, sig, params.thickness_m)
+        self._compile_updates()
+
+    def axis_vectors(self):
+        """Current material axes (unit vectors), columns of R·Q0."""
+        return self.axes[:, 0], self.axes[:, 1]

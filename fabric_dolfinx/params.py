@@ -1,0 +1,285 @@
+"""Validated, immutable parameter sets (SI units) and the paper's Table 1 / Table 2 presets.
+
+Names carry their units: ``*_N`` newtons (yarn rigidities, forces per yarn), ``*_Pa`` pascals,
+``*_m`` metres, ``*_deg`` degrees, ``*_N_per_m`` membrane stiffness.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Callable, Optional, Sequence, Union
+
+import numpy as np
+
+
+def _positive(name: str, value, allow_zero: bool = False) -> float:
+    """Finite number > 0 (or >= 0); ValueError naming ``name`` otherwise."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+    ok = math.isfinite(v) and (v >= 0.0 if allow_zero else v > 0.0)
+    if not ok:
+        rng = "[0, inf)" if allow_zero else "(0, inf)"
+        raise ValueError(f"{name} must be finite and in {rng}, got {value!r}")
+    return v
+
+
+def check_yarn_vectors(warp, weft, name_warp="warp0_m", name_weft="weft0_m", tol=1e-8):
+    """Validate two yarn vectors (shape (2,) or (3,), or arrays (..., d)): finite, non-zero, not parallel."""
+    a = np.asarray(warp, dtype=float)
+    b = np.asarray(weft, dtype=float)
+    for nm, v in ((name_warp, a), (name_weft, b)):
+        if v.ndim < 1 or v.shape[-1] not in (2, 3):
+            raise ValueError(f"{nm} must have last dimension 2 or 3 (a vector in m), got shape {v.shape}")
+        if not np.all(np.isfinite(v)):
+            raise ValueError(f"{nm} must be finite, got {v!r}")
+    if a.shape != b.shape:
+        raise ValueError(f"{name_warp} and {name_weft} must have the same shape, got {a.shape} and {b.shape}")
+    la = np.linalg.norm(a, axis=-1)
+    lb = np.linalg.norm(b, axis=-1)
+    if np.any(la <= 0) or np.any(lb <= 0):
+        nm = name_warp if np.any(la <= 0) else name_weft
+        raise ValueError(f"{nm} must be non-zero (length in (0, inf) m)")
+    a3 = np.concatenate([a, np.zeros(a.shape[:-1] + (3 - a.shape[-1],))], axis=-1)
+    b3 = np.concatenate([b, np.zeros(b.shape[:-1] + (3 - b.shape[-1],))], axis=-1)
+    sin = np.linalg.norm(np.cross(a3, b3), axis=-1) / (la * lb)
+    if np.any(sin < tol):
+        raise ValueError(f"{name_warp} and {name_weft} must not be parallel "
+                         f"(yarn angle in (0, 180) deg), got min |sin| = {sin.min():.3g}")
+    return a, b
+
+
+@dataclass(frozen=True)
+class JammingLaw:
+    """Two-stage tangent rigidity of the fictitious yarn, Ẽb [N], switched at a jamming yarn angle.
+
+    Ẽb is a *tangent* rigidity: T⊥(ε⊥) = ∫ Ẽb dε⊥, continuous through the switch. The switch is on
+    the fictitious-yarn strain ε⊥ (the log strain of the warp spacing), at ε_j = ln sin θ_j: under
+    trellising ε⊥ = ln sin θ, which is the same for shear of either sign.
+    ``transition_deg`` > 0 blends the two rigidities smoothly (tanh) over about that yarn-angle width.
+    """
+    before_N: float
+    after_N: float
+    jamming_angle_deg: float
+    transition_deg: float = 0.0
+
+    def __post_init__(self):
+        _positive("JammingLaw.before_N", self.before_N)
+        _positive("JammingLaw.after_N", self.after_N)
+        th = float(self.jamming_angle_deg)
+        if not (math.isfinite(th) and 0.0 < th < 90.0):
+            raise ValueError(f"JammingLaw.jamming_angle_deg must be in (0, 90) deg, got {self.jamming_angle_deg!r}")
+        _positive("JammingLaw.transition_deg", self.transition_deg, allow_zero=True)
+        if self.transition_deg >= th:
+            raise ValueError(f"JammingLaw.transition_deg must be in [0, jamming_angle_deg={th}) deg, "
+                             f"got {self.transition_deg!r}")
+
+    @property
+    def jamming_strain(self) -> float:
+        """ε⊥ at the switch: ln sin θ_j (< 0)."""
+        return math.log(math.sin(math.radians(self.jamming_angle_deg)))
+
+    @property
+    def transition_strain(self) -> float:
+        """Width of the tanh blend in ε⊥ (dε⊥/dθ = cot θ at θ_j)."""
+        th = math.radians(self.jamming_angle_deg)
+        return math.radians(self.transition_deg) / math.tan(th)
+
+
+@dataclass(frozen=True)
+class UserShearYarn:
+    """Fictitious-yarn force T⊥(ε⊥) [N] given by the user as a function ``force_N(eps)``.
+
+    ``eps`` is a UFL expression: write the function with :mod:`ufl` operations (ufl.ln,
+    ufl.conditional, ufl.exp …) so that UFL can differentiate it; T⊥(0) must be 0.
+    ``rigidity_N`` is the tangent at ε⊥ = 0, used for time-step and conditioning estimates.
+    Under trellising ε⊥ = ln(sin θ / sin θ0): see :func:`fabric_dolfinx.law.angle_of_perp_strain`.
+    """
+    force_N: Callable
+    rigidity_N: float
+
+    def __post_init__(self):
+        if not callable(self.force_N):
+            raise ValueError("UserShearYarn.force_N must be callable force_N(eps) -> N")
+        _positive("UserShearYarn.rigidity_N", self.rigidity_N)
+
+
+ShearYarn = Union[float, JammingLaw, UserShearYarn]
+
+RESIN_FORMS = ("printed", "incompressible")
+
+
+@dataclass(frozen=True)
+class FabricParams:
+    """Material data of the non-orthogonal law (Yu et al. 2002).
+
+    warp_rigidity_N, weft_rigidity_N : Ẽa = Eα·Aα, Ẽg = Eγ·Aγ, per yarn [N], > 0.
+    shear_yarn : Ẽb [N] of the fictitious yarn across the warp: a constant > 0, a JammingLaw, or a
+        UserShearYarn.
+    thickness_m : composite thickness c [m] > 0 (enters stresses, resin and mass, not the
+        membrane resultants of the yarns).
+    warp0_m, weft0_m : initial unit-cell yarn vectors ã0, b̃0 [m] (2 or 3 components); their
+        lengths are the yarn spacings. A material may override them with fields.
+    resin_modulus_Pa : E_M [Pa] >= 0 (0: no resin term at all).
+    resin_form : "printed" — Eqs. 28–30 as printed, σ = (2E_M/3)·ε (Green–Lagrange energy
+        c·(E_M/3)·E:E); "incompressible" — plane-stress incompressible neo-Hookean, μ = E_M/3,
+        σ11 = (E_M/3)(4ε11 + 2ε22) at small strain.
+    shear_regularisation_N_per_m : G_reg >= 0 [N/m], energy ½·G_reg·(cos θ − cos θ0)² per reference
+        area: a first-order shear stiffness for the undeformed dry fabric, whose Eq. 25 tangent is
+        singular at orthogonal yarns. 0 switches it off.
+    areal_density_kg_per_m2 : mass per area for dynamics [kg/m²] >= 0.
+    """
+    warp_rigidity_N: float
+    weft_rigidity_N: float
+    shear_yarn: ShearYarn
+    thickness_m: float
+    warp0_m: tuple = (0.0064, 0.0)
+    weft0_m: tuple = (0.0, 0.0064)
+    resin_modulus_Pa: float = 0.0
+    resin_form: str = "printed"
+    shear_regularisation_N_per_m: float = 0.0
+    areal_density_kg_per_m2: float = 0.0
+    name: str = "custom"
+
+    def __post_init__(self):
+        _positive("warp_rigidity_N (Ẽa)", self.warp_rigidity_N)
+        _positive("weft_rigidity_N (Ẽg)", self.weft_rigidity_N)
+        if not isinstance(self.shear_yarn, (JammingLaw, UserShearYarn)):
+            _positive("shear_yarn (Ẽb) [N]", self.shear_yarn)
+        _positive("thickness_m (c)", self.thickness_m)
+        _positive("resin_modulus_Pa (E_M)", self.resin_modulus_Pa, allow_zero=True)
+        if self.resin_form not in RESIN_FORMS:
+            raise ValueError(f"resin_form must be one of {RESIN_FORMS}, got {self.resin_form!r}")
+        _positive("shear_regularisation_N_per_m", self.shear_regularisation_N_per_m, allow_zero=True)
+        _positive("areal_density_kg_per_m2", self.areal_density_kg_per_m2, allow_zero=True)
+        a, b = check_yarn_vectors(self.warp0_m, self.weft0_m)
+        if a.ndim != 1:
+            raise ValueError(f"warp0_m must be a single vector of 2 or 3 components, got shape {a.shape}")
+        object.__setattr__(self, "warp0_m", tuple(float(x) for x in a))
+        object.__setattr__(self, "weft0_m", tuple(float(x) for x in b))
+
+    def replace(self, **changes) -> "FabricParams":
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+    @property
+    def shear_rigidity_N(self) -> float:
+        """Ẽb at small strain [N] (the first stage of a jamming law)."""
+        s = self.shear_yarn
+        if isinstance(s, JammingLaw):
+            return s.before_N
+        if isinstance(s, UserShearYarn):
+            return s.rigidity_N
+        return float(s)
+
+    def as_dict(self) -> dict:
+        """JSON-friendly summary (for results.json)."""
+        s = self.shear_yarn
+        if isinstance(s, JammingLaw):
+            sy = {"kind": "jamming", "before_N": s.before_N, "after_N": s.after_N,
+                  "jamming_angle_deg": s.jamming_angle_deg, "transition_deg": s.transition_deg}
+        elif isinstance(s, UserShearYarn):
+            sy = {"kind": "user", "rigidity_N": s.rigidity_N}
+        else:
+            sy = {"kind": "constant", "rigidity_N": float(s)}
+        return {"name": self.name, "warp_rigidity_N": self.warp_rigidity_N,
+                "weft_rigidity_N": self.weft_rigidity_N, "shear_yarn": sy,
+                "thickness_m": self.thickness_m, "warp0_m": list(self.warp0_m),
+                "weft0_m": list(self.weft0_m), "resin_modulus_Pa": self.resin_modulus_Pa,
+                "resin_form": self.resin_form,
+                "shear_regularisation_N_per_m": self.shear_regularisation_N_per_m,
+                "areal_density_kg_per_m2": self.areal_density_kg_per_m2}
+
+
+@dataclass(frozen=True)
+class OrthotropicParams:
+    """Plane-stress orthotropic elasticity with axes turned by the polar rotation R (the reference).
+
+    E11_Pa, E22_Pa > 0, G12_Pa > 0, nu12 with nu12² < E11/E22; thickness_m > 0;
+    axis_angle_deg: angle of axis 1 from x in the reference configuration.
+    """
+    E11_Pa: float
+    E22_Pa: float
+    nu12: float
+    G12_Pa: float
+    thickness_m: float
+    axis_angle_deg: float = 0.0
+    name: str = "orthotropic"
+
+    def __post_init__(self):
+        _positive("E11_Pa", self.E11_Pa)
+        _positive("E22_Pa", self.E22_Pa)
+        _positive("G12_Pa", self.G12_Pa)
+        _positive("thickness_m", self.thickness_m)
+        nu = float(self.nu12)
+        lim = math.sqrt(self.E11_Pa / self.E22_Pa)
+        if not (math.isfinite(nu) and abs(nu) < lim):
+            raise ValueError(f"nu12 must be in (-{lim:.4g}, {lim:.4g}) (sqrt(E11/E22)), got {self.nu12!r}")
+        if not math.isfinite(float(self.axis_angle_deg)):
+            raise ValueError("axis_angle_deg must be finite")
+
+    def stiffness(self) -> np.ndarray:
+        """Plane-stress matrix Q [Pa]: (σ11, σ22, σ12) = Q·(ε11, ε22, 2ε12)."""
+        nu21 = self.nu12 * self.E22_Pa / self.E11_Pa
+        d = 1.0 - self.nu12 * nu21
+        return np.array([[self.E11_Pa / d, self.nu12 * self.E22_Pa / d, 0.0],
+                         [self.nu12 * self.E22_Pa / d, self.E22_Pa / d, 0.0],
+                         [0.0, 0.0, self.G12_Pa]])
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "E11_Pa": self.E11_Pa, "E22_Pa": self.E22_Pa,
+                "nu12": self.nu12, "G12_Pa": self.G12_Pa, "thickness_m": self.thickness_m,
+                "axis_angle_deg": self.axis_angle_deg}
+
+
+# ------------------------------------------------------------------------------------ presets
+#: Composite thickness chosen for Table 1, which states none: the thickness at which the warp's
+#: Eq. 25 stiffness Ẽa/(|b̃|·c) equals the E11 = 19 GPa of the paper's orthotropic comparison,
+#: c = 1.5e5 N / (0.0064 m · 19e9 Pa) = 1.2336 mm (about three yarn thicknesses of 0.41 mm).
+TABLE1_THICKNESS_M = 1.5e5 / (0.0064 * 19e9)
+
+#: Table 1 yarns' jamming angle from their own geometry: yarns touch when s·sin θ = w,
+#: θ_j = asin(5.33 mm / 6.40 mm) ≈ 56.4°.
+TABLE1_JAMMING_ANGLE_DEG = math.degrees(math.asin(5.33 / 6.40))
+
+
+def table1_shear(**changes) -> FabricParams:
+    """Table 1, shear cases: S-2 glass, Ẽa = 1.5e5 N, Ẽg = 1.3e5 N, Ẽb = 10 N, E_M = 0.001 MPa."""
+    p = FabricParams(warp_rigidity_N=1.5e5, weft_rigidity_N=1.3e5, shear_yarn=10.0,
+                     thickness_m=TABLE1_THICKNESS_M, warp0_m=(0.0064, 0.0), weft0_m=(0.0, 0.0064),
+                     resin_modulus_Pa=1.0e3, name="table1-shear")
+    return p.replace(**changes) if changes else p
+
+
+def table1_bias(**changes) -> FabricParams:
+    """Table 1, bias extension of the dry preform: E_M = 0, Ẽb = 15 N → 2e4 N at θ_j ≈ 56.4°."""
+    p = FabricParams(warp_rigidity_N=1.5e5, weft_rigidity_N=1.3e5,
+                     shear_yarn=JammingLaw(15.0, 2.0e4, TABLE1_JAMMING_ANGLE_DEG),
+                     thickness_m=TABLE1_THICKNESS_M, warp0_m=(0.0064, 0.0), weft0_m=(0.0, 0.0064),
+                     resin_modulus_Pa=0.0, name="table1-bias")
+    return p.replace(**changes) if changes else p
+
+
+def table2_drape(**changes) -> FabricParams:
+    """Table 2, draping: E-glass plain weave, Ẽa = Ẽg = 90 kN, Ẽb = 10 N, E_M = 0, c = 0.58 mm,
+    spacing 6.25 mm."""
+    p = FabricParams(warp_rigidity_N=9.0e4, weft_rigidity_N=9.0e4, shear_yarn=10.0,
+                     thickness_m=0.58e-3, warp0_m=(0.00625, 0.0, 0.0),
+                     weft0_m=(0.0, 0.00625, 0.0), resin_modulus_Pa=0.0, name="table2-drape")
+    return p.replace(**changes) if changes else p
+
+
+def orthotropic_simple_shear(**changes) -> OrthotropicParams:
+    """The paper's orthotropic comparison for simple shear: E11 = E22 = 19 GPa, ν = 0.1, G = 0.01 MPa."""
+    p = OrthotropicParams(19e9, 19e9, 0.1, 1.0e4, TABLE1_THICKNESS_M, name="orthotropic-simple-shear")
+    return replace(p, **changes) if changes else p
+
+
+def orthotropic_pure_shear(**changes) -> OrthotropicParams:
+    """The paper's orthotropic comparison for pure shear: E11 = 19 GPa, E22 = 79 MPa, ν = 0.1, G = 0.01 MPa."""
+    p = OrthotropicParams(19e9, 79e6, 0.1, 1.0e4, TABLE1_THICKNESS_M, name="orthotropic-pure-shear")
+    return replace(p, **changes) if changes else p
+
+
+PRESETS = {"table1-shear": table1_shear, "table1-bias": table1_bias, "table2-drape": table2_drape}

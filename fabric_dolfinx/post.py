@@ -1,0 +1,124 @@
+"""Post-processing: projections for XDMF, results.json, plots (matplotlib, rank 0).
+
+Quadrature Functions cannot be written to XDMF (dolfinx 0.5 segfaults), so fields are
+projected onto DG0 (cell averages, exact L2 projection) or P1 (lumped L2 projection) first.
+"""
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import ufl
+import dolfinx
+import dolfinx.fem.petsc
+from mpi4py import MPI
+from petsc4py import PETSc
+
+from . import compat
+
+
+class Projector:
+    """L2 projection of UFL expressions onto a DG0 or P1 space, forms compiled once per expression.
+
+    kind "DG0": cell averages (diagonal mass matrix, exact); "P1": lumped mass (nodal average).
+    ``dx`` should be the material's quadrature measure when the expressions read quadrature data.
+    """
+
+    def __init__(self, mesh, kind: str = "DG0", shape: tuple = (), dx=None):
+        if kind not in ("DG0", "P1"):
+            raise ValueError(f"kind must be 'DG0' or 'P1', got {kind!r}")
+        family, deg = ("DG", 0) if kind == "DG0" else ("Lagrange", 1)
+        self.V = compat.functionspace(mesh, family, deg, shape)
+        self.dx = dx if dx is not None else ufl.dx(domain=mesh)
+        w = ufl.TestFunction(self.V)
+        ones = ufl.as_vector([1.0] * int(np.prod(shape))) if shape else 1.0
+        if shape:
+            ones = ufl.as_tensor(np.ones(shape).tolist())
+        m = dolfinx.fem.form(ufl.inner(ones, w) * ufl.dx(domain=mesh))
+        self._lumped = dolfinx.fem.petsc.assemble_vector(m)
+        self._lumped.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        self._w = w
+        self._forms = {}
+
+    def __call__(self, expr, out: dolfinx.fem.Function = None, name: str = None):
+        """Project ``expr`` into ``out`` (created when None) and return it."""
+        key = id(expr)
+        if key not in self._forms:
+            self._forms[key] = (expr, dolfinx.fem.form(ufl.inner(expr, self._w) * self.dx))
+        L = self._forms[key][1]
+        if out is None:
+            out = dolfinx.fem.Function(self.V, name=name or "field")
+        b = dolfinx.fem.petsc.assemble_vector(L)
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        vec = compat.petsc_vec(out)
+        vec.pointwiseDivide(b, self._lumped)
+        out.x.scatter_forward()
+        b.destroy()
+        return out
+
+
+def write_json(path, data: dict, comm=MPI.COMM_WORLD):
+    """Write results.json on rank 0 (numpy values converted)."""
+    if comm.rank != 0:
+        return
+
+    def conv(o):
+        if isinstance(o, np.ndarray):
+            return o.tolist()
+        if isinstance(o, (np.floating, np.integer)):
+            return o.item()
+        if isinstance(o, Path):
+            return str(o)
+        raise TypeError(f"not JSON serialisable: {type(o)}")
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w") as f:
+        json.dump(data, f, indent=1, default=conv)
+
+
+def metadata(comm=MPI.COMM_WORLD) -> dict:
+    """Versions, ranks and date for results.json."""
+    return {"versions": compat.versions(), "mpi_ranks": comm.size,
+            "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+
+
+def plt():
+    """matplotlib.pyplot with a non-interactive backend."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as pyplot
+    return pyplot
+
+
+def gather_points(comm, x: np.ndarray, values: np.ndarray):
+    """Gather owned (x, values) rows from all ranks to rank 0 (None elsewhere)."""
+    xs = comm.gather(np.asarray(x), root=0)
+    vs = comm.gather(np.asarray(values), root=0)
+    if comm.rank != 0:
+        return None, None
+    return np.concatenate(xs), np.concatenate(vs)
+
+
+def owned_dof_coordinates(f):
+    """Coordinates (n_owned, 3) and values (n_owned, bs) of the owned dofs of a P1/DG0 Function."""
+    V = f.function_space
+    n = V.dofmap.index_map.size_local
+    bs = V.dofmap.index_map_bs
+    x = V.tabulate_dof_coordinates()[:n]
+    return x, f.x.array.reshape(-1, bs)[:n]
+
+
+class Progress:
+    """One line per step on rank 0 (step, load, iterations, wall time); silent when quiet."""
+
+    def __init__(self, comm=MPI.COMM_WORLD, quiet=False, stream=None):
+        self.comm, self.quiet = comm, quiet
+        self.t0 = time.perf_counter()
+        self.stream = stream
+
+    def __call__(self, msg: str):
+        if self.quiet or self.comm.rank != 0:
+            return
+        print(f"[{time.perf_counter() - self.t0:8.2f} s] {msg}", file=self.stream, flush=True)

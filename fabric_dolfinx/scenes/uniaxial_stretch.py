@@ -1,0 +1,111 @@
+"""Homogeneous uniaxial stretch of a square sheet along the warp (the end-to-end check scene).
+
+Left edge held in x, lower-left corner held in y, right edge displaced to a stretch ratio λ.
+With yarns along x and y and the printed resin law (no Poisson coupling) the exact state is
+F = diag(λ, 1): the edge force is L·(Ẽa·ln λ/|b̃0| + c·(E_M/3)·λ·(λ² − 1)) [N].
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import ufl
+import dolfinx
+
+from .. import compat, meshing, params as P, post
+from ..material import FabricMaterial
+from ..solvers import SNESProblem, solve_load_path
+from .common import ReactionForce, facet_dofs, fix_component, point_dofs
+
+NAME = "uniaxial-stretch"
+SUMMARY = "square sheet stretched along the warp; FE edge force vs the closed form"
+
+
+def add_arguments(p):
+    p.add_argument("--stretch", type=float, default=1.02, help="final stretch ratio λ (> 1), default 1.02")
+    p.add_argument("--side-m", type=float, default=0.2, help="side length [m], default 0.2")
+    p.add_argument("--n", type=int, default=10, help="elements per side, default 10")
+    p.add_argument("--cell", choices=["quadrilateral", "triangle"], default="quadrilateral")
+    p.add_argument("--form", choices=["total", "incremental", "single-frame"], default="total")
+    p.add_argument("--steps", type=int, default=4, help="initial number of load steps, default 4")
+
+
+def closed_form_force(p: P.FabricParams, stretch, side_m):
+    """Edge force [N] of the homogeneous state F = diag(λ, 1), yarns along x and y."""
+    mu = p.resin_modulus_Pa / 3.0
+    return side_m * (p.warp_rigidity_N * math.log(stretch) / abs(p.weft0_m[1])
+                     + p.thickness_m * mu * stretch * (stretch ** 2 - 1.0))
+
+
+def run(args, out, log):
+    if not (1.0 < args.stretch <= 1.5):
+        raise ValueError(f"--stretch must be in (1, 1.5], got {args.stretch}")
+    if args.steps < 1:
+        raise ValueError(f"--steps must be >= 1, got {args.steps}")
+    t_start = time.perf_counter()
+    sm = meshing.square_sheet(side_m=args.side_m, n=args.n, cell=args.cell)
+    mesh, ft, tags = sm.mesh, sm.facet_tags, sm.tags
+    L = args.side_m
+    fab = P.table1_shear()
+    V = compat.functionspace(mesh, "Lagrange", 1, (2,))
+    u = dolfinx.fem.Function(V, name="displacement_m")
+    mat = FabricMaterial(mesh, fab, u, form=args.form)
+    v = ufl.TestFunction(V)
+    R = mat.internal_work(v)
+
+    bc_left, _ = fix_component(V, facet_dofs(V, ft, tags["left"], 0), 0)
+    bc_right, pull = fix_component(V, facet_dofs(V, ft, tags["right"], 0), 0)
+    bc_corner, _ = fix_component(V, point_dofs(V, (0.0, 0.0), 1), 1)
+    problem = SNESProblem(R, u, [bc_left, bc_right, bc_corner], mat.tangent(R),
+                          force_scale_N=fab.warp_rigidity_N)
+    force = ReactionForce(mat, V, ft, tags["right"], 0)
+    steps = []
+
+    def set_load(t):
+        pull.value = t * (args.stretch - 1.0) * L
+
+    def monitor(rec):
+        lam = 1.0 + rec["t"] * (args.stretch - 1.0)
+        steps.append({"step": rec["step"], "stretch": lam, "edge_force_N": force(),
+                      "closed_form_N": closed_form_force(fab, lam, L),
+                      "iterations": rec["iterations"], "wall_time_s": rec["wall_time_s"]})
+
+    history = solve_load_path(problem, set_load, 1.0, 1.0 / args.steps,
+                              on_commit=lambda t: mat.commit(), monitor=monitor, log=log)
+
+    # ---- fields for ParaView
+    dg0 = post.Projector(mesh, "DG0", dx=mat.dx)
+    angle = dg0(mat.yarn_angle_deg(), name="yarn_angle_deg")
+    dg0v = post.Projector(mesh, "DG0", (3,), dx=mat.dx)
+    strains = dg0v(mat.yarn_strains(), name="yarn_strains")
+    with compat.xdmf_file(mesh.comm, out / "fields.xdmf") as xf:
+        xf.write_mesh(mesh)
+        xf.write_function(u)
+        xf.write_function(angle)
+        xf.write_function(strains)
+
+    final = steps[-1]
+    rel_err = abs(final["edge_force_N"] - final["closed_form_N"]) / final["closed_form_N"]
+    if mesh.comm.rank == 0:
+        plt = post.plt()
+        fig, ax = plt.subplots(figsize=(5, 3.5))
+        lam = np.linspace(1.0, args.stretch, 50)
+        ax.plot(lam, [closed_form_force(fab, x, L) for x in lam], "k-", label="closed form")
+        ax.plot([s["stretch"] for s in steps], [s["edge_force_N"] for s in steps], "o", label="FE")
+        ax.set_xlabel("stretch ratio λ [-]")
+        ax.set_ylabel("edge force [N]")
+        ax.legend()
+        ax.set_title("uniaxial stretch along the warp")
+        fig.tight_layout()
+        fig.savefig(out / "force_stretch.png", dpi=120)
+        plt.close(fig)
+    return {"config": {"stretch": args.stretch, "side_m": L, "n": args.n, "cell": args.cell,
+                       "form": args.form, "quadrature_degree": mat.qmap.degree,
+                       "element": "P1/Q1 vector Lagrange", "params": fab.as_dict()},
+            "steps": steps,
+            "final": {"edge_force_N": final["edge_force_N"], "closed_form_N": final["closed_form_N"],
+                      "relative_error": rel_err},
+            "newton_iterations_total": sum(h["iterations"] for h in history),
+            "wall_time_s": time.perf_counter() - t_start,
+            "files": ["results.json", "force_stretch.png", "fields.xdmf"]}

@@ -1,0 +1,255 @@
+"""Quasi-static nonlinear solves: petsc4py SNES on a UFL residual, and adaptive load stepping.
+
+Knows nothing of fabrics: a material plugs in through three hooks, ``pre_assemble(u)`` (update the
+trial quadrature state from u before each assembly), ``on_commit(t)`` (accept the state of a
+converged step) and ``on_revert()`` (go back to the last committed state).
+"""
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+import time
+
+import numpy as np
+import ufl
+import dolfinx.fem.petsc
+from petsc4py import PETSc
+
+from .. import compat
+
+_REASONS = {}
+for _name, _val in vars(PETSc.SNES.ConvergedReason).items():
+    if not _name.startswith("_") and isinstance(_val, int):
+        _REASONS.setdefault(_val, _name)
+_PREFIXES = itertools.count()
+
+
+def reason_text(reason: int) -> str:
+    """Name of a SNES converged reason code, e.g. -5 -> 'DIVERGED_MAX_IT'."""
+    return _REASONS.get(int(reason), f"UNKNOWN({int(reason)})")
+
+
+class SolverFailure(RuntimeError):
+    """Load stepping gave up. Attributes: step, t (load tried), dt, reason (text), last_good_t,
+    history (the converged steps before the failure)."""
+
+    def __init__(self, message, *, step, t, dt, reason, last_good_t, history):
+        super().__init__(message)
+        self.step, self.t, self.dt, self.reason = step, t, dt, reason
+        self.last_good_t, self.history = last_good_t, history
+
+
+@dataclasses.dataclass
+class NewtonResult:
+    """Outcome of one SNES solve; residual_norms are |F| [N] at iterations 0..iterations."""
+    converged: bool
+    iterations: int
+    reason: str
+    residual_norms: list
+
+
+def _check(name, value, lo, hi, lo_closed=True, hi_closed=False):
+    ok = isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool) \
+        and math.isfinite(value) and (lo <= value if lo_closed else lo < value) \
+        and (value <= hi if hi_closed else value < hi)
+    if not ok:
+        raise ValueError(f"{name} must be in {'[' if lo_closed else '('}{lo}, {hi}"
+                         f"{']' if hi_closed else ')'}, got {value!r}")
+    return value
+
+
+class SNESProblem:
+    """Newton (petsc4py SNES) on ``F(u; v) = 0`` with Dirichlet ``bcs``; forms compiled once.
+
+    F: UFL residual form [N] (linear in the test function); u: the unknown Function (its values are
+    the SNES solution vector); J: Jacobian form (default ``ufl.derivative(F, u)``).
+    pre_assemble: callable(u) run after u takes the iterate and before every residual and Jacobian
+    assembly at a new iterate (a material updates its quadrature state there).
+    petsc_options: dict of PETSc options without the prefix (e.g. {"snes_monitor": None,
+    "snes_linesearch_type": "bt"}); they override the defaults: newtonls with basic line search,
+    direct LU (MUMPS if PETSc has it).
+    Stopping: |F| < rtol |F0|, or |F| < atol = rtol_abs * force_scale_N [N] (force_scale_N: a
+    characteristic force of the problem, e.g. the yarn rigidity), or after max_it iterations
+    (diverged); stol (step norm) 0 by default.
+    """
+
+    def __init__(self, F, u, bcs=(), J=None, *, pre_assemble=None, petsc_options=None,
+                 force_scale_N: float = 1.0, rtol: float = 1e-10, rtol_abs: float = 1e-10,
+                 stol: float = 0.0, max_it: int = 25, form_compiler_options=None,
+                 jit_options=None, prefix: str | None = None):
+        _check("force_scale_N", force_scale_N, 0.0, math.inf, lo_closed=False)
+        _check("rtol", rtol, 0.0, 1.0)
+        _check("rtol_abs", rtol_abs, 0.0, 1.0)
+        _check("stol", stol, 0.0, 1.0)
+        if isinstance(max_it, bool) or not isinstance(max_it, (int, np.integer)) or max_it < 1:
+            raise ValueError(f"max_it must be an integer in [1, inf), got {max_it!r}")
+        if pre_assemble is not None and not callable(pre_assemble):
+            raise ValueError("pre_assemble must be None or a callable(u)")
+        self.u = u
+        self.bcs = list(bcs)
+        self.pre_assemble = pre_assemble
+        V = u.function_space
+        if J is None:
+            J = ufl.derivative(F, u, ufl.TrialFunction(V))
+        self._F = compat.form(F, form_compiler_options, jit_options)
+        self._J = compat.form(J, form_compiler_options, jit_options)
+        self._b = dolfinx.fem.petsc.create_vector(self._F)
+        self._A = dolfinx.fem.petsc.create_matrix(self._J)
+        self._uvec = compat.petsc_vec(u)
+        self.comm = V.mesh.comm
+        self.atol = rtol_abs * force_scale_N
+        self.residual_norms: list = []
+        self._x_last = None
+
+        self.prefix = prefix or f"fdx_snes{next(_PREFIXES)}_"
+        opts = {"snes_type": "newtonls", "snes_linesearch_type": "basic",
+                "ksp_type": "preonly", "pc_type": "lu"}
+        if PETSc.Sys.hasExternalPackage("mumps"):
+            opts["pc_factor_mat_solver_type"] = "mumps"
+        elif self.comm.size > 1 and PETSc.Sys.hasExternalPackage("superlu_dist"):
+            opts["pc_factor_mat_solver_type"] = "superlu_dist"
+        for k, v in (petsc_options or {}).items():
+            opts[str(k).lstrip("-")] = v
+        snes = PETSc.SNES().create(self.comm)
+        snes.setOptionsPrefix(self.prefix)
+        snes.setFunction(self._residual, self._b)
+        snes.setJacobian(self._jacobian, self._A)
+        snes.setTolerances(rtol=rtol, atol=self.atol, stol=stol, max_it=int(max_it))
+        db = PETSc.Options()
+        for k, v in opts.items():
+            db[self.prefix + k] = "" if v is None else (
+                ("true" if v else "false") if isinstance(v, bool) else v)
+        snes.setFromOptions()
+        snes.getKSP().setFromOptions()
+        for k in opts:
+            db.delValue(self.prefix + k)
+        snes.setMonitor(self._monitor)
+        self.snes = snes
+
+    # ------------------------------------------------------------------------ SNES callbacks
+    def _monitor(self, snes, it, fnorm):
+        self.residual_norms.append(float(fnorm))
+
+    def _update(self, x):
+        """u <- x (with ghosts), then pre_assemble(u)."""
+        if x.handle != self._uvec.handle:
+            x.copy(self._uvec)
+        self._uvec.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        if self.pre_assemble is not None:
+            self.pre_assemble(self.u)
+        self._x_last = x.array_r.copy()
+
+    def _residual(self, snes, x, b):
+        self._update(x)
+        with b.localForm() as bl:
+            bl.set(0.0)
+        dolfinx.fem.petsc.assemble_vector(b, self._F)
+        compat.apply_lifting(b, [self._J], bcs=[self.bcs], x0=[x], alpha=-1.0)
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        compat.set_bc(b, self.bcs, x, -1.0)
+
+    def _jacobian(self, snes, x, A, P):
+        # SNES evaluates F at x first; update again only if x has changed since (local test,
+        # but the decision must be collective: any rank changed -> all update).
+        changed = self._x_last is None or not np.array_equal(self._x_last, x.array_r)
+        if self.comm.allreduce(changed):
+            self._update(x)
+        A.zeroEntries()
+        dolfinx.fem.petsc.assemble_matrix(A, self._J, bcs=self.bcs)
+        A.assemble()
+        if P is not None and P.handle != A.handle:
+            P.zeroEntries()
+            dolfinx.fem.petsc.assemble_matrix(P, self._J, bcs=self.bcs)
+            P.assemble()
+
+    # ------------------------------------------------------------------------------- solving
+    def solve(self) -> NewtonResult:
+        """Newton from the current u; u holds the last iterate afterwards (converged or not)."""
+        self.residual_norms = []
+        self._x_last = None
+        self._uvec.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        self.snes.solve(None, self._uvec)
+        self._uvec.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        r = self.snes.getConvergedReason()
+        return NewtonResult(r > 0, int(self.snes.getIterationNumber()), reason_text(r),
+                            list(self.residual_norms))
+
+    def destroy(self):
+        """Free the PETSc objects."""
+        for obj in (self.snes, self._A, self._b):
+            obj.destroy()
+
+
+def solve_load_path(problem, set_load, t_end, dt0, *, t0: float = 0.0, dt_min=None, dt_max=None,
+                    grow: float = 1.5, cut: float = 0.5, max_cutbacks: int = 6,
+                    easy_iterations: int = 4, on_commit=None, on_revert=None, monitor=None,
+                    log=print, quiet: bool = False):
+    """Drive the load parameter t from t0 to t_end with adaptive steps; returns the history.
+
+    set_load(t): puts the loads/boundary values of load level t in place (called before each
+    attempt). After a converged step: on_commit(t), then monitor(record). After a failed attempt:
+    u back to the last converged values, on_revert(), dt *= cut. After a step that converged in
+    <= easy_iterations: dt = min(grow * dt, dt_max). More than max_cutbacks consecutive cutbacks,
+    or dt < dt_min: set_load(last good t) and SolverFailure.
+    history: one dict per converged step: step, t, dt, iterations, reason, residual_norms,
+    cutbacks (failed attempts before it), wall_time_s. log(str) prints one line per step (rank 0).
+    """
+    _check("t_end", t_end, t0, math.inf, lo_closed=False)
+    _check("dt0", dt0, 0.0, math.inf, lo_closed=False)
+    dt_max = (t_end - t0) if dt_max is None else _check("dt_max", dt_max, 0.0, math.inf, False)
+    dt_min = 0.0 if dt_min is None else _check("dt_min", dt_min, 0.0, min(dt0, dt_max), True, True)
+    _check("grow", grow, 1.0, math.inf)
+    _check("cut", cut, 0.0, 1.0, lo_closed=False)
+    for name, v in (("max_cutbacks", max_cutbacks), ("easy_iterations", easy_iterations)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+            raise ValueError(f"{name} must be an integer in [0, inf), got {v!r}")
+    say = (lambda s: None) if (quiet or problem.comm.rank != 0 or log is None) else log
+
+    u = problem.u
+    committed = u.x.array.copy()
+    t, dt = float(t0), float(min(dt0, dt_max))
+    eps = 1e-12 * (t_end - t0)
+    history, step, cutbacks = [], 0, 0
+    t_start = time.perf_counter()
+    while t_end - t > eps:
+        dt_try = t_end - t if t + dt >= t_end - eps else dt
+        set_load(t + dt_try)
+        res = problem.solve()
+        if res.converged:
+            t = t_end if dt_try == t_end - t else t + dt_try
+            step += 1
+            committed[:] = u.x.array
+            if on_commit is not None:
+                on_commit(t)
+            wall = time.perf_counter() - t_start
+            rec = {"step": step, "t": t, "dt": dt_try, "iterations": res.iterations,
+                   "reason": res.reason, "residual_norms": res.residual_norms,
+                   "cutbacks": cutbacks, "wall_time_s": wall}
+            history.append(rec)
+            if monitor is not None:
+                monitor(rec)
+            say(f"step {step:4d}  t={t:.6g}  dt={dt_try:.3g}  its={res.iterations}  "
+                f"{res.reason}  {wall:.2f} s")
+            cutbacks = 0
+            dt = min(dt_try * grow, dt_max) if res.iterations <= easy_iterations else dt_try
+            t_start = time.perf_counter()
+            continue
+        u.x.array[:] = committed
+        if on_revert is not None:
+            on_revert()
+        cutbacks += 1
+        dt = dt_try * cut
+        if cutbacks > max_cutbacks or dt < dt_min:
+            set_load(t)
+            why = (f"{cutbacks - 1} consecutive cutbacks (max_cutbacks={max_cutbacks})"
+                   if cutbacks > max_cutbacks else f"dt={dt:.3g} < dt_min={dt_min:.3g}")
+            raise SolverFailure(
+                f"load step {step + 1}: no convergence at load t={t + dt_try:.6g} "
+                f"(dt={dt_try:.3g}, {res.iterations} iterations, SNES reason {res.reason}) "
+                f"after {why}; last converged load t={t:.6g}",
+                step=step + 1, t=t + dt_try, dt=dt_try, reason=res.reason, last_good_t=t,
+                history=history)
+        say(f"step {step + 1:4d}  t={t + dt_try:.6g}  dt={dt_try:.3g}  failed ({res.reason}, "
+            f"{res.iterations} its): cut back to dt={dt:.3g}")
+    return history
