@@ -54,9 +54,14 @@ class Kinematics:
         self.b = F * b0
         self.la = norm(self.a)
         self.lb = norm(self.b)
-        self.A = cross_norm(self.a, self.b)
         self.A0 = cross_norm(a0, b0)
-        self.J = self.A / self.A0
+        if F.ufl_shape == (2, 2):
+            # In the plane ã × b̃ = det F · (ã0 × b̃0): cheaper, and its derivative is linear in F.
+            self.J = ufl.det(F)
+            self.A = self.J * self.A0
+        else:
+            self.A = cross_norm(self.a, self.b)
+            self.J = self.A / self.A0
         self.lp = self.A / self.la
         self.da = self.a / self.la
         self.db = self.b / self.lb
@@ -83,8 +88,8 @@ class Kinematics:
 
     def dlength_dF(self):
         """∂ℓ_i/∂F for the three families (tensors with the shape of F)."""
-        return (ufl.outer(self.da, self.a0), ufl.outer(self.db, self.b0),
-                ufl.outer(self.n, self.b0 - self.k * self.a0))
+        dlp = ufl.outer(self.n, self.b0 - self.k * self.a0)
+        return (ufl.outer(self.da, self.a0), ufl.outer(self.db, self.b0), dlp)
 
     def preimage(self, p, q):
         """F⁻¹ of the tangent vector p·ã + q·b̃ (= p·ã0 + q·b̃0), without inverting F."""
@@ -220,8 +225,12 @@ def resin_piola(F, p: FabricParams, a0, b0, normal0=None):
     """∂/∂F of the resin energy [N/m] (zero tensor when E_M = 0)."""
     if p.resin_modulus_Pa == 0.0:
         return ufl.zero(F.ufl_shape)
+    if normal0 is None and p.resin_form == "printed":
+        # P = F·S, S = 2c·(E_M/3)·E (Green–Lagrange), written out: cheaper than ufl.diff.
+        E = 0.5 * (F.T * F - ufl.Identity(F.ufl_shape[0]))
+        return (2.0 * p.thickness_m * p.resin_modulus_Pa / 3.0) * F * E
     Fv = ufl.variable(F)
-    J = cross_norm(Fv * a0, Fv * b0) / cross_norm(a0, b0)
+    J = ufl.det(Fv) if F.ufl_shape == (2, 2) else cross_norm(Fv * a0, Fv * b0) / cross_norm(a0, b0)
     return ufl.diff(resin_energy(Fv, p, J, normal0), Fv)
 
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import importlib
 
-_MODULES = ["uniaxial_stretch"]
+_MODULES = ["uniaxial_stretch", "bias_extension"]
 
 
 def registry() -> dict:

@@ -133,6 +133,9 @@ class SNESProblem:
 
     def _update(self, x):
         """u <- x (with ghosts), then pre_assemble(u)."""
+        # x may be a SNES work vector (line search): its ghosts are stale, and apply_lifting
+        # reads them through x0, so update them too.
+        x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         if x.handle != self._uvec.handle:
             x.copy(self._uvec)
         self._uvec.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)

@@ -1,0 +1,322 @@
+"""Rigid analytic tools for explicit forming: shapes, motion, penalty contact, Coulomb friction.
+
+A shape gives the signed distance d [m] of points to its solid (d > 0 outside) and the outward
+unit normal, vectorised over points (m, 3). Union and intersection use min/max of the distances
+(exact sign and exact zero set; the distance away from the surface is a bound, which is all a
+penalty needs). A :class:`RigidTool` is a shape translated by a motion x_tool(t) with a Coulomb
+friction coefficient; :meth:`RigidTool.contact` returns the nodal penalty and friction forces.
+Any shape with ``distance(p) -> (d, n)`` fits; the solver only calls ``RigidTool.contact``.
+Units: SI.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def _vec3(name, v):
+    a = np.asarray(v, dtype=float).reshape(-1)
+    if a.size != 3 or not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be 3 finite numbers [m], got {v!r}")
+    return a
+
+
+def _pos(name, v, allow_zero=False):
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number {'>= 0' if allow_zero else '> 0'}, got {v!r}") from None
+    if not math.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
+        raise ValueError(f"{name} must be a finite number {'>= 0' if allow_zero else '> 0'}, got {v!r}")
+    return x
+
+
+# ------------------------------------------------------------------------------------ shapes
+class Shape:
+    """Base: ``distance(p)`` -> (d (m,), n (m, 3)), d > 0 outside the solid, n outward."""
+
+    def distance(self, p):
+        raise NotImplementedError
+
+    def __or__(self, other):
+        return Union(self, other)
+
+    def __and__(self, other):
+        return Intersection(self, other)
+
+
+class Sphere(Shape):
+    """Solid ball of ``radius`` about ``centre``; ``inverted``: the solid is everything outside
+    the ball (a spherical cavity)."""
+
+    def __init__(self, radius, centre=(0.0, 0.0, 0.0), inverted=False):
+        self.radius = _pos("radius", radius)
+        self.centre = _vec3("centre", centre)
+        self.inverted = bool(inverted)
+
+    def distance(self, p):
+        r = np.asarray(p, dtype=float) - self.centre
+        L = np.linalg.norm(r, axis=1)
+        n = r / np.where(L > 0, L, 1.0)[:, None]
+        n[L == 0] = (0.0, 0.0, 1.0)
+        d = L - self.radius
+        return (-d, -n) if self.inverted else (d, n)
+
+
+class HalfSpace(Shape):
+    """Solid {x : (x − point)·normal ≤ 0}; the plane through ``point`` with outward ``normal``."""
+
+    def __init__(self, point, normal):
+        self.point = _vec3("point", point)
+        n = _vec3("normal", normal)
+        ln = np.linalg.norm(n)
+        if ln == 0:
+            raise ValueError("normal must be non-zero")
+        self.normal = n / ln
+
+    def distance(self, p):
+        d = (np.asarray(p, dtype=float) - self.point) @ self.normal
+        return d, np.broadcast_to(self.normal, (len(d), 3)).copy()
+
+
+class Box(Shape):
+    """Axis-aligned solid box between corners ``lower`` and ``upper`` (exact signed distance)."""
+
+    def __init__(self, lower, upper):
+        self.lower, self.upper = _vec3("lower", lower), _vec3("upper", upper)
+        if np.any(self.upper <= self.lower):
+            raise ValueError(f"upper must exceed lower in every component, got {lower} {upper}")
+
+    def distance(self, p):
+        p = np.asarray(p, dtype=float)
+        c = 0.5 * (self.lower + self.upper)
+        h = 0.5 * (self.upper - self.lower)
+        q = np.abs(p - c) - h
+        s = np.sign(p - c)
+        s[s == 0] = 1.0
+        outside = np.maximum(q, 0.0)
+        lo = np.linalg.norm(outside, axis=1)
+        inside = np.minimum(q.max(axis=1), 0.0)
+        d = lo + inside
+        n = outside * s
+        k = np.argmax(q, axis=1)
+        inner = lo == 0
+        n[inner] = 0.0
+        n[inner, k[inner]] = s[inner, k[inner]]
+        n /= np.linalg.norm(n, axis=1)[:, None]
+        return d, n
+
+
+class Cylinder(Shape):
+    """Solid circular cylinder of ``radius`` about an axis parallel to z through ``centre``
+    (x, y, z of its mid-height), height ``height`` (exact signed distance)."""
+
+    def __init__(self, radius, height, centre=(0.0, 0.0, 0.0)):
+        self.radius, self.height = _pos("radius", radius), _pos("height", height)
+        self.centre = _vec3("centre", centre)
+
+    def distance(self, p):
+        r = np.asarray(p, dtype=float) - self.centre
+        rho = np.hypot(r[:, 0], r[:, 1])
+        er = np.zeros_like(r)
+        ok = rho > 0
+        er[ok, 0], er[ok, 1] = r[ok, 0] / rho[ok], r[ok, 1] / rho[ok]
+        er[~ok, 0] = 1.0
+        qr = rho - self.radius
+        qz = np.abs(r[:, 2]) - 0.5 * self.height
+        sz = np.where(r[:, 2] >= 0, 1.0, -1.0)
+        a, b = np.maximum(qr, 0.0), np.maximum(qz, 0.0)
+        d = np.hypot(a, b) + np.minimum(np.maximum(qr, qz), 0.0)
+        n = a[:, None] * er + (b * sz)[:, None] * np.array([0.0, 0.0, 1.0])
+        inner = (a == 0) & (b == 0)
+        side = qr >= qz
+        n[inner & side] = er[inner & side]
+        n[inner & ~side] = 0.0
+        n[inner & ~side, 2] = sz[inner & ~side]
+        n /= np.linalg.norm(n, axis=1)[:, None]
+        return d, n
+
+
+class Union(Shape):
+    """Solid union: d = min of the members' distances, normal of the nearest member."""
+
+    def __init__(self, *shapes):
+        if len(shapes) < 2:
+            raise ValueError("Union needs at least two shapes")
+        self.shapes = shapes
+
+    def distance(self, p):
+        ds, ns = zip(*(s.distance(p) for s in self.shapes))
+        D = np.stack(ds, axis=1)
+        k = np.argmin(D, axis=1)
+        i = np.arange(len(k))
+        return D[i, k], np.stack(ns, axis=1)[i, k]
+
+
+class Intersection(Shape):
+    """Solid intersection: d = max of the members' distances, normal of the farthest member."""
+
+    def __init__(self, *shapes):
+        if len(shapes) < 2:
+            raise ValueError("Intersection needs at least two shapes")
+        self.shapes = shapes
+
+    def distance(self, p):
+        ds, ns = zip(*(s.distance(p) for s in self.shapes))
+        D = np.stack(ds, axis=1)
+        k = np.argmax(D, axis=1)
+        i = np.arange(len(k))
+        return D[i, k], np.stack(ns, axis=1)[i, k]
+
+
+# ------------------------------------------------------------------------------------ motion
+class Fixed:
+    """No motion."""
+
+    def position(self, t):
+        return np.zeros(3)
+
+    def velocity(self, t):
+        return np.zeros(3)
+
+    @property
+    def duration_s(self):
+        return 0.0
+
+
+class SmoothStroke:
+    """Translation by ``stroke_m`` along ``direction`` at ``speed_m_per_s``, the speed ramped up and
+    down over ``ramp_s`` each with the C¹ smoothstep 3s² − 2s³, then held. Starts at rest at t = 0,
+    ends at rest at ``duration_s`` = stroke/speed + ramp."""
+
+    def __init__(self, stroke_m, speed_m_per_s, ramp_s, direction=(0.0, 0.0, -1.0)):
+        self.stroke = _pos("stroke_m", stroke_m, allow_zero=True)
+        self.speed = _pos("speed_m_per_s", speed_m_per_s)
+        self.ramp = _pos("ramp_s", ramp_s, allow_zero=True)
+        if self.speed * self.ramp > self.stroke:
+            raise ValueError(f"ramp_s must be <= stroke_m/speed_m_per_s = {self.stroke / self.speed} s, "
+                             f"got {ramp_s}")
+        d = _vec3("direction", direction)
+        self.direction = d / np.linalg.norm(d)
+
+    @property
+    def duration_s(self):
+        return self.stroke / self.speed + self.ramp
+
+    def _s(self, t):
+        """Distance travelled [m] at time t."""
+        v, tr, T = self.speed, self.ramp, self.duration_s
+        t = min(max(float(t), 0.0), T)
+        if tr == 0:
+            return v * t
+
+        def up(x):                       # ∫0^x (3s² − 2s³) ds, x in [0, 1], times tr
+            return tr * (x ** 3 - 0.5 * x ** 4)
+        if t < tr:
+            return v * up(t / tr)
+        if t <= T - tr:
+            return v * (0.5 * tr + (t - tr))
+        return self.stroke - v * up((T - t) / tr)
+
+    def speed_at(self, t):
+        v, tr, T = self.speed, self.ramp, self.duration_s
+        t = float(t)
+        if t <= 0 or t >= T:
+            return 0.0
+        if tr == 0:
+            return v
+        for x in (t / tr, (T - t) / tr):
+            if x < 1:
+                return v * (3 * x * x - 2 * x ** 3)
+        return v
+
+    def position(self, t):
+        return self._s(t) * self.direction
+
+    def velocity(self, t):
+        return self.speed_at(t) * self.direction
+
+
+# ----------------------------------------------------------------------------------- contact
+@dataclass
+class ContactForces:
+    """Per-node contact result (arrays over the nodes passed in)."""
+    force: np.ndarray          # (m, 3) total force on the nodes [N]
+    normal_force: np.ndarray   # (m, 3) penalty part [N]
+    friction_force: np.ndarray  # (m, 3) friction part [N]
+    gap: np.ndarray            # (m,) d − offset [m] (< 0: penetration of the offset surface)
+    penalty_energy: float      # Σ ½ k g² over penetrating nodes [J] (local sum)
+
+
+class RigidTool:
+    """A rigid shape moving by ``motion`` with Coulomb friction ``friction`` (μ ≥ 0)."""
+
+    def __init__(self, name, shape, friction=0.0, motion=None, initial_offset=(0.0, 0.0, 0.0)):
+        if not hasattr(shape, "distance"):
+            raise ValueError("shape must provide distance(points) -> (d, n)")
+        self.name = str(name)
+        self.shape = shape
+        self.friction = _pos("friction", friction, allow_zero=True)
+        self.motion = motion if motion is not None else Fixed()
+        self.initial_offset = _vec3("initial_offset", initial_offset)
+
+    def translation(self, t):
+        """Tool translation [m] from its shape's frame at time t."""
+        return self.initial_offset + self.motion.position(t)
+
+    def velocity(self, t):
+        return self.motion.velocity(t)
+
+    def distance(self, x, t):
+        """Signed distance [m] and outward normal of points x (m, 3) to the tool at time t."""
+        return self.shape.distance(np.asarray(x, dtype=float) - self.translation(t))
+
+    def contact(self, x, v, t, stiffness, offset, slip_velocity):
+        """Penalty normal force and regularised Coulomb friction on nodes x (m, 3) with velocity
+        v (m, 3) at time t.
+
+        stiffness : penalty stiffness per node [N/m] (scalar or (m,)); offset : the contact
+        surface stands ``offset`` [m] off the tool (half the fabric thickness); slip_velocity :
+        regularisation speed ε [m/s] of f_t = −μ|f_n|·v_t/√(|v_t|² + ε²)."""
+        d, n = self.distance(x, t)
+        g = d - offset
+        pen = g < 0
+        k = np.broadcast_to(np.asarray(stiffness, dtype=float), g.shape)
+        fn_mag = np.where(pen, -k * g, 0.0)
+        fn = fn_mag[:, None] * n
+        fric = np.zeros_like(fn)
+        if self.friction > 0 and pen.any():
+            vr = v[pen] - self.velocity(t)
+            np_ = n[pen]
+            vt = vr - np.sum(vr * np_, axis=1)[:, None] * np_
+            s = np.sqrt(np.sum(vt * vt, axis=1) + slip_velocity ** 2)
+            fric[pen] = -(self.friction * fn_mag[pen] / s)[:, None] * vt
+        energy = float(0.5 * np.sum(k[pen] * g[pen] ** 2))
+        return ContactForces(fn + fric, fn, fric, g, energy)
+
+
+# ------------------------------------------------------------------------ the paper's moulds
+def dome_on_base(radius_m=0.097, base_radius_m=0.26, base_thickness_m=0.05):
+    """Lower mould: a hemisphere of ``radius_m`` on a flat base (top face z = 0) reaching
+    ``base_radius_m`` from the centre (a cylinder of ``base_thickness_m`` under z = 0)."""
+    R = _pos("radius_m", radius_m)
+    Rb = _pos("base_radius_m", base_radius_m)
+    if Rb <= R:
+        raise ValueError(f"base_radius_m must exceed radius_m = {R}, got {base_radius_m}")
+    t = _pos("base_thickness_m", base_thickness_m)
+    return Union(Sphere(R), Cylinder(Rb, t, centre=(0.0, 0.0, -0.5 * t)))
+
+
+def cavity_block(radius_m=0.100, gap_m=0.003, block_height_m=0.2):
+    """Upper mould in its closed position: a block whose flat face is at z = ``gap_m`` with a
+    hemispherical cavity of ``radius_m`` about the origin (the dome's centre)."""
+    Rc = _pos("radius_m", radius_m)
+    gap = _pos("gap_m", gap_m, allow_zero=True)
+    H = _pos("block_height_m", block_height_m)
+    if gap >= Rc:
+        raise ValueError(f"gap_m must be below radius_m = {Rc}, got {gap_m}")
+    return Intersection(HalfSpace((0.0, 0.0, gap), (0.0, 0.0, -1.0)),
+                        HalfSpace((0.0, 0.0, gap + H), (0.0, 0.0, 1.0)),
+                        Sphere(Rc, inverted=True))

@@ -1,0 +1,77 @@
+"""The CLI chain end to end (scene -> results.json, PNG, XDMF), on 1 and 2 ranks, and its errors."""
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from mpi4py import MPI
+
+from fabric_dolfinx import cli, params
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _run_cli(*args):
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    return subprocess.run([sys.executable, "-m", "fabric_dolfinx", *args], capture_output=True,
+                          text=True, env=env, cwd=ROOT, timeout=300)
+
+
+@pytest.mark.serial
+def test_unknown_scene_lists_known_scenes_and_exits_2():
+    r = _run_cli("run", "nosuchscene")
+    assert r.returncode == 2
+    assert "unknown scene 'nosuchscene'" in r.stderr and "uniaxial-stretch" in r.stderr
+
+
+@pytest.mark.serial
+def test_list_and_scene_help():
+    r = _run_cli("list")
+    assert r.returncode == 0 and "uniaxial-stretch" in r.stdout
+    r = _run_cli("run", "uniaxial-stretch", "--help")
+    assert r.returncode == 0 and "--stretch" in r.stdout and "--out" in r.stdout
+
+
+@pytest.mark.serial
+def test_bad_scene_option_is_a_clear_error(tmp_path):
+    r = _run_cli("run", "uniaxial-stretch", "--out", str(tmp_path), "--stretch", "0.5")
+    assert r.returncode == 2 and "--stretch must be in (1, 1.5]" in r.stderr
+
+
+@pytest.mark.parametrize("form,cell", [("total", "quadrilateral"), ("incremental", "triangle")])
+def test_uniaxial_stretch_scene_matches_closed_form(outdir, form, cell):
+    out = Path(outdir) / f"{form}-{cell}"
+    rc = cli.main(["run", "uniaxial-stretch", "--out", str(out), "--quiet", "--form", form,
+                   "--cell", cell, "--n", "4", "--stretch", "1.05"])
+    assert rc == 0
+    MPI.COMM_WORLD.barrier()
+    res = json.loads((out / "results.json").read_text())
+    p = params.table1_shear()
+    # Independent closed form: F = diag(λ, 1); warp force Ẽa·ln λ per yarn, spacing |b̃0|;
+    # printed resin P = F·S, S = 2c(E_M/3)·E, E_xx = (λ² − 1)/2.
+    lam, L = 1.05, 0.2
+    expect = L * (p.warp_rigidity_N * math.log(lam) / 0.0064
+                  + p.thickness_m * p.resin_modulus_Pa / 3 * lam * (lam ** 2 - 1))
+    assert res["final"]["edge_force_N"] == pytest.approx(expect, rel=1e-10)
+    assert res["mpi_ranks"] == MPI.COMM_WORLD.size
+    assert res["versions"]["dolfinx"]
+    for f in ("results.json", "force_stretch.png", "fields.xdmf", "fields.h5"):
+        assert (out / f).exists(), f
+
+
+@pytest.mark.serial
+def test_add_the_law_to_an_existing_model_in_few_lines(tmp_path):
+    demo = ROOT / "demos" / "add_to_your_model.py"
+    added = [l for l in demo.read_text().splitlines() if l.rstrip().endswith("# + fabric")]
+    assert 1 <= len(added) <= 10
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    r = subprocess.run([sys.executable, str(demo), "--quick", "--out", str(tmp_path)],
+                       capture_output=True, text=True, env=env, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    res = json.loads((tmp_path / "results.json").read_text())
+    # homogeneous stretch: the warp log strain is ln λ at every point
+    assert res["warp_strain_min"] == pytest.approx(math.log(1.02), rel=1e-9)
+    assert res["warp_strain_max"] == pytest.approx(math.log(1.02), rel=1e-9)
