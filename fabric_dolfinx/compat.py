@@ -187,10 +187,19 @@ def mesh_geometry_dofmap(mesh) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------------------- gmsh
-def model_to_mesh(model, comm, rank: int, gdim: int):
-    """(mesh, cell_tags, facet_tags) from a gmsh model; collective: call on every rank."""
+def model_to_mesh(model, comm, rank: int, gdim: int, ghost_mode: str = "none"):
+    """(mesh, cell_tags, facet_tags) from a gmsh model; collective: call on every rank.
+
+    ghost_mode "shared_facet" ghosts the cells across facets shared between ranks (needed by
+    interior-facet integrals); 0.5 always does so, from 0.7 the default is "none"."""
     from dolfinx.io import gmshio
-    out = gmshio.model_to_mesh(model, comm, rank, gdim=gdim)
+    if ghost_mode not in ("none", "shared_facet"):
+        raise ValueError(f"ghost_mode must be 'none' or 'shared_facet', got {ghost_mode!r}")
+    if NEW_API and ghost_mode == "shared_facet":
+        part = dolfinx.mesh.create_cell_partitioner(dolfinx.mesh.GhostMode.shared_facet)
+        out = gmshio.model_to_mesh(model, comm, rank, gdim=gdim, partitioner=part)
+    else:
+        out = gmshio.model_to_mesh(model, comm, rank, gdim=gdim)
     if hasattr(out, "mesh"):            # 0.10 MeshData
         return out.mesh, out.cell_tags, out.facet_tags
     return out[0], out[1], out[2]
@@ -231,3 +240,17 @@ def create_mesh(comm, cells: np.ndarray, x: np.ndarray, cell: str, gdim: int, de
         domain = ufl.Mesh(ufl.VectorElement("Lagrange", ufl.Cell(cell, geometric_dimension=gdim),
                                             degree, dim=gdim))
     return dolfinx.mesh.create_mesh(comm, cells, x, domain)
+
+
+# ------------------------------------------------------------------------- explicit dynamics
+def assemble_vector_into(b: np.ndarray, form) -> None:
+    """Add the local contributions of a linear form into the array ``b`` (ghosts included;
+    follow with :func:`scatter_reverse_add`)."""
+    dolfinx.fem.assemble_vector(b, form)
+
+
+def scatter_reverse_add(x) -> None:
+    """Sum ghost contributions of a Function's ``x`` (la.Vector) into their owners."""
+    import dolfinx.la
+    mode = dolfinx.la.InsertMode.add if hasattr(dolfinx.la, "InsertMode") else dolfinx.la.ScatterMode.add
+    x.scatter_reverse(mode)

@@ -66,7 +66,8 @@ def specimen_mesh(name: str, comm=MPI.COMM_WORLD, rank: int = 0, **params) -> Sp
     try:
         if error is not None:
             raise RuntimeError(f"gmsh build of {name!r} failed on rank {rank}: {error}")
-        mesh, cell_tags, facet_tags = compat.model_to_mesh(gmsh.model, comm, rank, gdim=mod.GDIM)
+        mesh, cell_tags, facet_tags = compat.model_to_mesh(gmsh.model, comm, rank, gdim=mod.GDIM,
+                                                             ghost_mode=getattr(mod, "GHOST_MODE", "none"))
     finally:
         if comm.rank == rank:
             gmsh.finalize()

@@ -122,3 +122,29 @@ class Progress:
         if self.quiet or self.comm.rank != 0:
             return
         print(f"[{time.perf_counter() - self.t0:8.2f} s] {msg}", file=self.stream, flush=True)
+
+
+def material_fields(material, kind: str = "DG0") -> dict:
+    """Derived fields of a FabricMaterial projected for XDMF: name -> (expression, Projector).
+
+    yarn_angle_deg, shear_angle_deg [deg]; yarn_strains (ε_α, ε_γ, ε_⊥) [-]; warp_m, weft_m
+    (current yarn vectors, m). Call :func:`project_fields` to (re)compute the Functions.
+    """
+    mesh, dx = material.mesh, material.dx
+    gdim = mesh.geometry.dim
+    scalar = Projector(mesh, kind, (), dx=dx)
+    vec3 = Projector(mesh, kind, (3,), dx=dx)
+    vecg = Projector(mesh, kind, (gdim,), dx=dx)
+    return {"yarn_angle_deg": (material.yarn_angle_deg(), scalar),
+            "shear_angle_deg": (material.shear_angle_deg(), scalar),
+            "yarn_strains": (material.yarn_strains(), vec3),
+            "warp_m": (material.warp(), vecg),
+            "weft_m": (material.weft(), vecg)}
+
+
+def project_fields(fields: dict, out: dict = None) -> dict:
+    """Project every field of :func:`material_fields`; reuses the Functions of ``out``."""
+    out = {} if out is None else out
+    for name, (expr, proj) in fields.items():
+        out[name] = proj(expr, out.get(name), name=name)
+    return out

@@ -67,8 +67,8 @@ def test_square_sheet_default(comm):
     assert sm.info["corners"]["lower_left"] == (0.0, 0.0)
     assert sm.info["corners"]["upper_right"] == (side, side)
     x = sm.mesh.geometry.x
-    lo = comm.allreduce(x[:, :2].min(axis=0), op=MPI.MIN)
-    hi = comm.allreduce(x[:, :2].max(axis=0), op=MPI.MAX)
+    lo = [comm.allreduce(float(v), op=MPI.MIN) for v in x[:, :2].min(axis=0)]
+    hi = [comm.allreduce(float(v), op=MPI.MAX) for v in x[:, :2].max(axis=0)]
     assert np.allclose(lo, 0.0) and np.allclose(hi, side)
     e = cell_edges(sm)             # structured: every edge along x or y, length side / n
     assert np.all(along(e, (1.0, 0.0)) | along(e, (0.0, 1.0)))

@@ -1,0 +1,111 @@
+"""The fabric sheet for dynamics: membrane (the law's surface form) + bending + options.
+
+Bending: a discrete-shell hinge energy written as an interior-facet integral in UFL,
+
+    E_b = Σ_interior facets ∫_F (B / h_F) · (1 − n⁺·n⁻) dS,     h_F = 2·avg(A)/|F|,
+
+with n the current unit normal of each (flat P1) cell, n = (F·t1) × (F·t2)/|…| for two fixed
+reference tangents t1, t2 (the blank's yarn directions; this keeps a consistent orientation
+whatever the cell numbering). For small dihedral angles θ, 1 − n⁺·n⁻ ≈ θ²/2: on a structured
+right-triangle grid of spacing a, a cylinder of curvature κ about a yarn axis gives θ = κ·a on the
+edges along that axis and 0 elsewhere, so E_b = ½·B·κ² per area exactly (B [N·m] the bending
+rigidity per unit width). Other bending directions are stiffer on this mesh (diagonal hinges);
+the test measures it. Symmetry planes: a facet on the plane x = 0 (normal e) shares a hinge with
+the mirror cell, whose normal is the reflection of n; the quarter model keeps half of that hinge:
+∫ (B / h) · (n·e)² ds with h = 2A/|F|.
+
+Bending rigidity chosen for the Table 2 E-glass plain weave: B = 2e-4 N·m (0.2 N·mm), of the order
+of cantilever (Peirce) measurements on dry E-glass plain weaves of 0.5–0.8 kg/m² (1e-4–1e-3 N·m).
+Areal density: 0.8 kg/m² (a 0.58 mm E-glass plain weave; not given by the paper).
+
+Compression: yarns can carry full compression (the law as published), none, or a softened one
+(factor s): T_i = Ẽ_i·ε_i for ε_i ≥ 0, s·Ẽ_i·ε_i below (total form; energy (ℓ_i0/A0)·Ẽ_i·ψ(ε_i)·s).
+"""
+from __future__ import annotations
+
+import numpy as np
+import ufl
+
+from . import law
+
+#: bending rigidity per unit width [N·m] and areal density [kg/m²] documented for Table 2
+TABLE2_BENDING_RIGIDITY_NM = 2.0e-4
+TABLE2_AREAL_DENSITY = 0.8
+COMPRESSION = ("full", "none", "softened")
+
+
+def current_normal(u, t1, t2):
+    """Unit normal of the deformed surface, from reference tangents t1, t2 (UFL)."""
+    F = ufl.Identity(len(u)) + ufl.grad(u)
+    n = ufl.cross(F * t1, F * t2)
+    return n / ufl.sqrt(ufl.dot(n, n))
+
+
+def bending_energy(u, rigidity_Nm, t1=(1.0, 0.0, 0.0), t2=(0.0, 1.0, 0.0), symmetry=()):
+    """UFL form of the hinge bending energy [J] (see module docstring).
+
+    rigidity_Nm : B [N·m] ≥ 0. symmetry : sequence of (ds measure restricted to the symmetry
+    edge, unit normal of the symmetry plane as a tuple)."""
+    B = float(rigidity_Nm)
+    if not (B >= 0.0 and np.isfinite(B)):
+        raise ValueError(f"rigidity_Nm must be >= 0 N·m, got {rigidity_Nm!r}")
+    mesh = u.function_space.mesh
+    t1, t2 = ufl.as_vector(t1), ufl.as_vector(t2)
+    n = current_normal(u, t1, t2)
+    A = ufl.CellVolume(mesh)
+    Fa = ufl.FacetArea(mesh)
+    dS = ufl.dS(domain=mesh, metadata={"quadrature_degree": 1})
+    E = B / (2.0 * ufl.avg(A) / ufl.avg(Fa)) * (1.0 - ufl.dot(n("+"), n("-"))) * dS
+    for ds, e in symmetry:
+        e = ufl.as_vector(e)
+        E = E + B / (2.0 * A / Fa) * ufl.dot(n, e) ** 2 * ds
+    return E
+
+
+def yarn_forces(kin, params, compression="full", softening=0.0):
+    """(T_α, T_γ, T_⊥) [N] of the total form with the compression option for warp and weft."""
+    if compression not in COMPRESSION:
+        raise ValueError(f"compression must be one of {COMPRESSION}, got {compression!r}")
+    T = list(law.yarn_forces(kin, params))
+    if compression == "full":
+        return tuple(T)
+    s = 0.0 if compression == "none" else float(softening)
+    if not (0.0 <= s <= 1.0):
+        raise ValueError(f"softening must be in [0, 1], got {softening!r}")
+    for i in (0, 1):
+        T[i] = ufl.conditional(ufl.ge(kin.eps[i], 0.0), T[i], s * T[i])
+    return tuple(T)
+
+
+def yarn_energy(kin, params, compression="full", softening=0.0):
+    """Stored energy per reference area [J/m²] matching :func:`yarn_forces`."""
+    if compression == "full":
+        return law.yarn_energy(kin, params)
+    s = 0.0 if compression == "none" else float(softening)
+    l0 = kin.lengths0
+    out = l0[2] * law.shear_yarn_potential(kin.eps[2], params.shear_yarn)
+    for i, E in ((0, params.warp_rigidity_N), (1, params.weft_rigidity_N)):
+        psi = law._psi(kin.eps[i])
+        out = out + l0[i] * E * ufl.conditional(ufl.ge(kin.eps[i], 0.0), psi, s * psi)
+    return out / kin.A0
+
+
+def membrane_stiffness(material):
+    """Callable -> (n_owned_cells,) current membrane stiffness [N/m] of a FabricMaterial on P1
+    (one quadrature point per cell): max over the yarn families of (ℓ_i0/A0)·(Ẽ_i + |T_i|)."""
+    kin, p = material.kin, material.params
+    T = law.yarn_forces(kin, p)
+    E = law.yarn_rigidities(kin.eps, p)
+    l0 = kin.lengths0
+    k = [(l0[i] / kin.A0) * (E[i] + abs(T[i])) for i in range(3)]
+    expr = ufl.max_value(ufl.max_value(k[0], k[1]), k[2])
+    q = material.qmap
+    if q.num_points != 1:
+        raise ValueError("membrane_stiffness expects one quadrature point per cell (P1 triangles)")
+    compiled = q.compile(expr)
+    f = q.function((), "membrane_stiffness")
+
+    def evaluate():
+        q.evaluate(compiled, f)
+        return q.values(f)
+    return evaluate

@@ -1,0 +1,340 @@
+"""Explicit central-difference dynamics of a sheet (vector P1 on a mesh) with rigid tools.
+
+    M·a = f_grav − f_int(u) + f_contact(u, v, t) − c·M·v
+
+with a lumped (row-sum) mass M from an areal density, the internal force assembled from a UFL
+linear form (``assemble_vector``), penalty contact and Coulomb friction from
+:class:`fabric_dolfinx.tools.RigidTool` (per node, vectorised) and mass-proportional damping c.
+Leapfrog: v^{n+½} = v^{n−½} + ½(Δt_{n−½} + Δt_{n+½})·a^n, u^{n+1} = u^n + Δt_{n+½}·v^{n+½}.
+
+Parallel: every rank updates its owned dofs, then ``scatter_forward`` refreshes the ghosts; the
+internal force is assembled locally and its ghost contributions summed into the owners.
+
+Stable step: Δt_est = 2/√(ω_m² + k/m), ω_m = 2·max_e c_e/h_e over the cells, c_e = √(k_e/ρ) with
+k_e the current membrane stiffness [N/m] of cell e (a callable the caller gives: the solver knows
+nothing of fabrics), h_e the smallest altitude of the current triangle, k/m the contact penalty
+frequency. Δt = dt_factor·Δt_est, re-estimated every ``dt_update_every`` steps.
+
+Energy accounting (J): internal U (from an energy form), kinetic K, penalty E_pen, friction and
+damping dissipation D_f, D_d, gravity work W_g and tool work W_tool; the balance
+W_tool + W_g − (U + K + E_pen + D_f + D_d) is reported. Instability: the kinetic energy exceeds
+100 × max(work put in, ½·M·v_ref²) (energy growth, checked every ``check_every`` steps) or any
+value is non-finite; :class:`ExplicitInstability` names Δt and the estimate.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import ufl
+import dolfinx
+from mpi4py import MPI
+
+from .. import compat
+
+
+class ExplicitInstability(RuntimeError):
+    """The explicit integration blew up (energy growth or non-finite values)."""
+
+    def __init__(self, msg, step, t, dt, dt_estimate):
+        super().__init__(msg)
+        self.step, self.t, self.dt, self.dt_estimate = step, t, dt, dt_estimate
+
+
+@dataclass
+class ToolContact:
+    """A tool in contact with the sheet: penalty stiffness from ``penalty_factor`` (k = factor·m·ω_m²
+    per node at the start, ω_m the membrane frequency limit), offset [m] (half the thickness)."""
+    tool: object
+    offset_m: float = 0.0
+
+
+@dataclass
+class EnergyRecord:
+    step: int
+    t: float
+    dt: float
+    dt_estimate: float
+    internal: float
+    kinetic: float
+    penalty: float
+    friction: float
+    damping: float
+    gravity_work: float
+    tool_work: float
+    tool_force: dict = field(default_factory=dict)     # name -> (3,) force on the tool [N]
+    min_gap: dict = field(default_factory=dict)        # name -> min (d − offset) [m]
+
+    @property
+    def balance(self) -> float:
+        """W_tool + W_g − (U + K + E_pen + D_f + D_d) [J]."""
+        return (self.tool_work + self.gravity_work
+                - (self.internal + self.kinetic + self.penalty + self.friction + self.damping))
+
+    def as_dict(self):
+        d = {k: getattr(self, k) for k in ("step", "t", "dt", "dt_estimate", "internal", "kinetic",
+                                            "penalty", "friction", "damping", "gravity_work",
+                                            "tool_work")}
+        d["balance"] = self.balance
+        d["tool_force_N"] = {k: np.asarray(v).tolist() for k, v in self.tool_force.items()}
+        d["min_gap_m"] = dict(self.min_gap)
+        return d
+
+
+def _positive(name, v, allow_zero=False):
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {v!r}") from None
+    if not math.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
+        raise ValueError(f"{name} must be {'>= 0' if allow_zero else '> 0'} and finite, got {v!r}")
+    return x
+
+
+class ExplicitDynamics:
+    """Central-difference integrator for a vector P1 Function ``u`` [m] on a (surface) mesh.
+
+    internal_force : UFL linear form in a test function of u's space [N] (e.g. the material's
+        internal_work plus bending), assembled every step.
+    energy : UFL scalar form of the stored energy [J] (or None: U reported as NaN).
+    areal_density_kg_per_m2 : ρ [kg/m²] > 0; mass_scaling ≥ 1 multiplies it (Δt grows as √).
+    cell_stiffness : callable -> (n_owned_cells,) current membrane stiffness [N/m] for Δt.
+    tools : sequence of ToolContact. penalty_factor : contact penalty k = factor·m·ω_m² (> 0).
+    slip_velocity_m_per_s : friction regularisation speed ε [m/s].
+    damping_per_s : mass-proportional damping c [1/s]. gravity_m_per_s2 : (3,) [m/s²].
+    fixed : sequence of (block dof indices, component): velocity components held at zero.
+    dt_factor : Δt = dt_factor·Δt_est (> 0; default 0.9). reference_speed_m_per_s : v_ref of the
+        instability bound (e.g. the tool speed).
+    """
+
+    def __init__(self, u, internal_force, energy=None, *, areal_density_kg_per_m2,
+                 cell_stiffness, tools=(), penalty_factor=0.25, slip_velocity_m_per_s=1e-3,
+                 damping_per_s=0.0, gravity_m_per_s2=(0.0, 0.0, -9.81), mass_scaling=1.0,
+                 fixed=(), dt_factor=0.9, dt_update_every=100, check_every=10,
+                 reference_speed_m_per_s=1.0):
+        self.u = u
+        V = u.function_space
+        self.V = V
+        mesh = V.mesh
+        self.mesh, self.comm = mesh, mesh.comm
+        if mesh.topology.dim != 2 or tuple(u.ufl_shape) != (mesh.geometry.dim,):
+            raise ValueError("u must be a vector Function with gdim components on a 2D/surface mesh")
+        if compat.element_degree(V) != 1:
+            raise ValueError("ExplicitDynamics needs a P1 (degree 1) space: lumped mass, node contact")
+        self.rho = _positive("areal_density_kg_per_m2", areal_density_kg_per_m2)
+        self.mass_scaling = _positive("mass_scaling", mass_scaling)
+        if self.mass_scaling < 1.0:
+            raise ValueError(f"mass_scaling must be >= 1, got {mass_scaling}")
+        self.penalty_factor = _positive("penalty_factor", penalty_factor)
+        self.eps_v = _positive("slip_velocity_m_per_s", slip_velocity_m_per_s)
+        self.damping = _positive("damping_per_s", damping_per_s, allow_zero=True)
+        self.dt_factor = _positive("dt_factor", dt_factor)
+        self.v_ref = _positive("reference_speed_m_per_s", reference_speed_m_per_s)
+        self.dt_update_every = max(1, int(dt_update_every))
+        self.check_every = max(1, int(check_every))
+        g = np.asarray(gravity_m_per_s2, dtype=float).reshape(-1)
+        if g.size != 3 or not np.all(np.isfinite(g)):
+            raise ValueError(f"gravity_m_per_s2 must be 3 finite numbers, got {gravity_m_per_s2!r}")
+        self.gravity = g
+        self.tools = list(tools)
+        self.cell_stiffness = cell_stiffness
+
+        self.bs = V.dofmap.index_map_bs
+        self.n_own = V.dofmap.index_map.size_local
+        self.form = compat.form(internal_force)
+        self.energy_form = compat.form(energy) if energy is not None else None
+        self.f_int = dolfinx.fem.Function(V)
+        self.X0 = V.tabulate_dof_coordinates()[:self.n_own, :3].copy()
+        # lumped mass: m_i = ∫ ρ φ_i dA (each component)
+        w = ufl.TestFunction(V)
+        mf = compat.form(self.rho * self.mass_scaling * sum(w[i] for i in range(self.bs))
+                         * ufl.dx(domain=mesh))
+        mass = dolfinx.fem.Function(V)
+        compat.assemble_vector_into(mass.x.array, mf)
+        compat.scatter_reverse_add(mass.x)
+        self.m = mass.x.array.reshape(-1, self.bs)[:self.n_own, 0].copy()
+        self.total_mass = self.comm.allreduce(float(self.m.sum()), op=MPI.SUM)
+        self.free = np.ones((self.n_own, self.bs), dtype=bool)
+        for dofs, comp in fixed:
+            d = np.asarray(dofs, dtype=np.int64)
+            self.free[d[d < self.n_own], comp] = False
+        self.cells = compat.cell_dofs(V)[:compat.num_owned_cells(mesh)]
+        self.v = np.zeros((self.n_own, self.bs))
+        self.t, self.step_count = 0.0, 0
+        self.dt_estimate = self.estimate_dt(include_contact=False)
+        omega_m = 2.0 / self.dt_estimate
+        self.k_pen = self.penalty_factor * self.m * omega_m ** 2       # per node [N/m]
+        self.dt_estimate = self.estimate_dt()
+        self.dt = self.dt_factor * self.dt_estimate
+        self.acc = {"tool_work": 0.0, "friction": 0.0, "damping": 0.0}   # local sums
+        self._last_contact = {}
+        self.history = []
+        self.timing = {"assemble_s": 0.0, "step_s": 0.0, "steps": 0}
+
+    # --------------------------------------------------------------------------- helpers
+    @property
+    def u_own(self):
+        return self.u.x.array.reshape(-1, self.bs)[:self.n_own]
+
+    def positions(self):
+        """Current owned node positions (n_own, 3) [m]."""
+        return self.X0 + self.u_own
+
+    def estimate_dt(self, include_contact=True) -> float:
+        """Stable Δt estimate [s] from the current cell stiffness and altitudes (global min)."""
+        arr = self.u.x.array.reshape(-1, self.bs)
+        Xall = self.V.tabulate_dof_coordinates()[:, :3] if not hasattr(self, "_Xall") else self._Xall
+        self._Xall = Xall
+        P = Xall[self.cells] + arr[self.cells]                 # (nc, 3, 3)
+        e = np.stack([P[:, 1] - P[:, 0], P[:, 2] - P[:, 1], P[:, 0] - P[:, 2]], axis=1)
+        L = np.linalg.norm(e, axis=2)
+        A = 0.5 * np.linalg.norm(np.cross(e[:, 0], -e[:, 2]), axis=1)
+        h = 2.0 * A / L.max(axis=1)
+        k = np.asarray(self.cell_stiffness(), dtype=float).reshape(-1)
+        rho = self.rho * self.mass_scaling
+        with np.errstate(divide="ignore", invalid="ignore"):
+            om = 2.0 * np.sqrt(np.maximum(k, 0.0) / rho) / h
+        om_loc = float(np.max(om)) if om.size else 0.0
+        if not math.isfinite(om_loc):
+            om_loc = math.inf
+        om2 = self.comm.allreduce(om_loc, op=MPI.MAX) ** 2
+        if include_contact and self.tools:
+            kc = float(np.max(self.k_pen / self.m)) if self.m.size else 0.0
+            om2 += self.comm.allreduce(kc, op=MPI.MAX)
+        return 2.0 / math.sqrt(om2) if om2 > 0 else math.inf
+
+    def internal_force(self):
+        """Assemble f_int(u) (owned rows, (n_own, bs)) [N]."""
+        t0 = time.perf_counter()
+        x = self.f_int.x
+        x.array[:] = 0.0
+        compat.assemble_vector_into(x.array, self.form)
+        compat.scatter_reverse_add(x)
+        self.timing["assemble_s"] += time.perf_counter() - t0
+        return x.array.reshape(-1, self.bs)[:self.n_own]
+
+    def internal_energy(self) -> float:
+        if self.energy_form is None:
+            return float("nan")
+        return self.comm.allreduce(dolfinx.fem.assemble_scalar(self.energy_form), op=MPI.SUM)
+
+    def _contact(self, x, v, t):
+        fc = np.zeros_like(x)
+        out = {}
+        for tc in self.tools:
+            c = tc.tool.contact(x, v, t, self.k_pen, tc.offset_m, self.eps_v)
+            fc += c.force
+            out[tc.tool.name] = c
+        return fc, out
+
+    # ----------------------------------------------------------------------------- stepping
+    def record(self) -> EnergyRecord:
+        """Energies at the current step (collective)."""
+        c = self._last_contact
+        m = self.m[:, None]
+        loc = np.array([0.5 * np.sum(m * self._v_n ** 2) if hasattr(self, "_v_n") else 0.0,
+                        sum(ci.penalty_energy for ci in c.values()),
+                        self.acc["friction"], self.acc["damping"],
+                        float(np.sum(m * self.u_own * self.gravity)), self.acc["tool_work"]])
+        glob = self.comm.allreduce(loc, op=MPI.SUM)
+        forces, gaps = {}, {}
+        for tc in self.tools:
+            name = tc.tool.name
+            ci = c.get(name)
+            f = -ci.force.sum(axis=0) if ci is not None else np.zeros(3)
+            forces[name] = self.comm.allreduce(f, op=MPI.SUM)
+            gmin = float(ci.gap.min()) if ci is not None and ci.gap.size else math.inf
+            gaps[name] = self.comm.allreduce(gmin, op=MPI.MIN)
+        rec = EnergyRecord(self.step_count, self.t, self.dt, self.dt_estimate,
+                           self.internal_energy(), *glob, tool_force=forces, min_gap=gaps)
+        return rec
+
+    def _instability(self, reason):
+        msg = (f"explicit dynamics unstable at step {self.step_count} (t = {self.t:.6g} s): {reason}; "
+               f"dt = {self.dt:.4g} s, stable estimate = {self.dt_estimate:.4g} s "
+               f"(dt/estimate = {self.dt / self.dt_estimate:.3g})")
+        raise ExplicitInstability(msg, self.step_count, self.t, self.dt, self.dt_estimate)
+
+    def run(self, t_end, record_every=None, on_record=None, max_steps=None):
+        """Integrate to ``t_end`` [s]; a record every ``record_every`` steps (and at the end).
+
+        Returns the list of EnergyRecord (also in ``self.history``)."""
+        t_end = float(t_end)
+        dt_prev = getattr(self, "_dt_prev", None)
+        m = self.m[:, None]
+        c = self.damping
+        g = self.gravity
+        free = self.free
+        u = self.u
+        arr = u.x.array.reshape(-1, self.bs)
+        nloc = self.n_own
+        v = self.v
+        t_wall = time.perf_counter()
+        while self.t < t_end - 1e-15 and (max_steps is None or self.step_count < max_steps):
+            n = self.step_count
+            if n % self.dt_update_every == 0 and n > 0:
+                self.dt_estimate = self.estimate_dt()
+                self.dt = self.dt_factor * self.dt_estimate
+            dt = min(self.dt, t_end - self.t) if t_end - self.t > 1e-3 * self.dt else self.dt
+            dtp = dt if dt_prev is None else dt_prev
+            x = self.X0 + arr[:nloc]
+            fint = self.internal_force()
+            fc, contacts = self._contact(x, v, self.t)
+            a = g + (fc - fint) / m - c * v
+            a[~free] = 0.0
+            v_n = v + 0.5 * dtp * a                 # velocity at t_n (energy terms)
+            # work / dissipation over the step (rates at t_n times the mean step)
+            hdt = 0.5 * (dtp + dt)
+            for ci_tool in self.tools:
+                tl = ci_tool.tool
+                ci = contacts[tl.name]
+                vt = tl.velocity(self.t)
+                self.acc["tool_work"] += hdt * float(np.sum(ci.force @ vt))
+                if tl.friction > 0:
+                    self.acc["friction"] -= hdt * float(np.sum(ci.friction_force * (v_n - vt)))
+            if c > 0:
+                self.acc["damping"] += hdt * c * float(np.sum(m * v_n * v))
+            self._v_n = v_n
+            self._last_contact = contacts
+            if record_every and n % record_every == 0:
+                rec = self.record()
+                self.history.append(rec)
+                if on_record is not None:
+                    on_record(rec)
+            v += hdt * a
+            v[~free] = 0.0
+            arr[:nloc] += dt * v
+            u.x.scatter_forward()
+            self.t += dt
+            self.step_count += 1
+            dt_prev = dt
+            if self.step_count % self.check_every == 0:
+                self._check(v)
+        self._dt_prev = dt_prev
+        self.timing["step_s"] += time.perf_counter() - t_wall
+        self.timing["steps"] = self.step_count
+        # final record with the forces at the end state
+        x = self.X0 + arr[:nloc]
+        self.internal_force()
+        fc, self._last_contact = self._contact(x, v, self.t)
+        self._v_n = v.copy()
+        rec = self.record()
+        self.history.append(rec)
+        if on_record is not None:
+            on_record(rec)
+        return self.history
+
+    def _check(self, v):
+        K = 0.5 * float(np.sum(self.m[:, None] * v * v))
+        fin = bool(np.isfinite(K)) and bool(np.all(np.isfinite(self.u_own)))
+        W = self.acc["tool_work"] + float(np.sum(self.m[:, None] * self.u_own * self.gravity))
+        loc = np.array([K if np.isfinite(K) else np.inf, W if np.isfinite(W) else 0.0,
+                        0.0 if fin else 1.0])
+        K, W, bad = self.comm.allreduce(loc, op=MPI.SUM)
+        if bad or not np.isfinite(K):
+            self._instability("non-finite displacement or velocity")
+        bound = 100.0 * max(abs(W), 0.5 * self.total_mass * self.v_ref ** 2)
+        if K > bound:
+            self._instability(f"kinetic energy {K:.3g} J exceeds 100 × max(work in, ½·M·v_ref²) = {bound:.3g} J")

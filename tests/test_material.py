@@ -1,0 +1,133 @@
+"""FabricMaterial on meshes: surfaces in 3D, committed vs trial state, Newton convergence,
+projections for output, and 1 rank = 2 ranks."""
+import math
+
+import numpy as np
+import pytest
+import ufl
+import dolfinx
+import dolfinx.fem.petsc
+from mpi4py import MPI
+
+from fabric_dolfinx import compat, params, post
+from fabric_dolfinx.material import FabricMaterial
+from fabric_dolfinx.solvers import SNESProblem
+from lawtools import eval_at_first_point
+
+P0 = params.table1_shear(resin_modulus_Pa=0.0)
+
+
+def tilted_surface(cell):
+    """The unit square tilted about the x axis by 30°, as a surface mesh in 3D (2 cells)."""
+    c, s = math.cos(math.radians(30)), math.sin(math.radians(30))
+    x = np.array([[0, 0, 0], [1, 0, 0], [1, c, s], [0, c, s]], dtype=float)
+    if cell == "triangle":
+        cells = np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int64)
+    else:
+        cells = np.array([[0, 1, 3, 2]], dtype=np.int64)      # dolfinx quadrilateral ordering
+    return compat.create_mesh(MPI.COMM_SELF, cells, x, cell, 3), np.array([0.0, c, s])
+
+
+@pytest.mark.parametrize("cell", ["triangle", "quadrilateral"])
+@pytest.mark.parametrize("form", ["total", "incremental"])
+def test_surface_mesh_stretch_equals_plane_result(cell, form):
+    mesh, ey = tilted_surface(cell)
+    lam = 1.03
+    V = compat.functionspace(mesh, "Lagrange", 1, (3,))
+    u = dolfinx.fem.Function(V)
+    u.interpolate(lambda x: np.vstack([(lam - 1.0) * x[0], 0 * x[0], 0 * x[0]]))
+    sp = 0.0064
+    p = P0.replace(warp0_m=(sp, 0.0, 0.0), weft0_m=tuple(sp * ey))
+    mat = FabricMaterial(mesh, p, u, form=form)
+    sig = eval_at_first_point(mesh, mat.cauchy, mat.qmap.points)[:9].reshape(3, 3)
+    # in-plane closed form: σ = Ẽa·ln λ/(c·|b̃0|) along the warp (x), nothing else
+    expect = np.zeros((3, 3))
+    expect[0, 0] = p.warp_rigidity_N * math.log(lam) / (p.thickness_m * sp)
+    assert np.abs(sig - expect).max() < 1e-10 * expect[0, 0]
+    e = eval_at_first_point(mesh, mat.yarn_strains(), mat.qmap.points)[:3]
+    assert e == pytest.approx([math.log(lam), 0.0, 0.0], abs=1e-13)
+
+
+def _sheet(comm, n=4):
+    return dolfinx.mesh.create_rectangle(comm, [np.zeros(2), np.array([0.1, 0.1])], [n, n],
+                                         dolfinx.mesh.CellType.quadrilateral)
+
+
+def test_failed_state_never_corrupts_the_committed_state():
+    mesh = _sheet(MPI.COMM_WORLD)
+    V = compat.functionspace(mesh, "Lagrange", 1, (2,))
+    u = dolfinx.fem.Function(V)
+    mat = FabricMaterial(mesh, P0, u, form="incremental")
+    u.interpolate(lambda x: np.vstack([0.01 * x[0], 0.002 * x[1]]))
+    mat.commit()
+    saved = mat.forces_committed.x.array.copy()
+    assert np.abs(saved).max() > 0
+    u.x.array[:] = np.nan
+    with pytest.raises(ValueError, match="non-finite"):
+        mat.commit()
+    assert np.array_equal(mat.forces_committed.x.array, saved)
+
+
+def _solve_shear_stretch(comm, form, n=4):
+    """Left edge clamped, right edge moved by (1 mm, 2 mm): a non-homogeneous state."""
+    mesh = _sheet(comm, n)
+    V = compat.functionspace(mesh, "Lagrange", 1, (2,))
+    u = dolfinx.fem.Function(V)
+    p = params.table1_shear(warp0_m=(0.0064, 0.0), weft0_m=(0.001, 0.0064))
+    mat = FabricMaterial(mesh, p, u, form=form)
+    v = ufl.TestFunction(V)
+    R = mat.internal_work(v)
+    fdim = 1
+    Vx, _ = V.sub(0).collapse()
+
+    def dofs(f):
+        return dolfinx.fem.locate_dofs_geometrical(V, f)
+    left = dofs(lambda x: np.isclose(x[0], 0.0))
+    right = dofs(lambda x: np.isclose(x[0], 0.1))
+    g0 = dolfinx.fem.Function(V)
+    g1 = dolfinx.fem.Function(V)
+    g1.interpolate(lambda x: np.vstack([np.full(x.shape[1], 1e-3), np.full(x.shape[1], 2e-3)]))
+    bcs = [dolfinx.fem.dirichletbc(g0, left), dolfinx.fem.dirichletbc(g1, right)]
+    pb = SNESProblem(R, u, bcs, mat.tangent(R), force_scale_N=p.warp_rigidity_N)
+    res = pb.solve()
+    mat.commit()
+    energy = comm.allreduce(dolfinx.fem.assemble_scalar(dolfinx.fem.form(
+        ufl.inner(mat.piola, ufl.grad(u)) * mat.dx)), op=MPI.SUM)
+    return res, energy
+
+
+@pytest.mark.parametrize("form", ["total", "incremental", "single-frame"])
+def test_newton_converges_quadratically(form):
+    res, _ = _solve_shear_stretch(MPI.COMM_WORLD, form)
+    r = res.residual_norms
+    assert res.converged and len(r) >= 3
+    # quadratic: r_{k+1} <= C r_k^2 with one C for the last steps (scaled by r_0)
+    rr = np.array(r) / r[0]
+    tail = [(rr[k + 1], rr[k]) for k in range(len(rr) - 1) if rr[k + 1] > 1e-13]
+    rates = [math.log(a) / math.log(b) for a, b in tail[-2:] if b < 0.1]
+    print(form, r, rates)
+    assert rates and min(rates) > 1.8
+
+
+@pytest.mark.parametrize("form", ["total", "incremental"])
+def test_one_rank_equals_two_ranks(form):
+    _, e_world = _solve_shear_stretch(MPI.COMM_WORLD, form)
+    _, e_self = _solve_shear_stretch(MPI.COMM_SELF, form)
+    assert e_world == pytest.approx(e_self, rel=1e-10)
+
+
+def test_projected_fields_of_a_homogeneous_state():
+    mesh = _sheet(MPI.COMM_WORLD)
+    V = compat.functionspace(mesh, "Lagrange", 1, (2,))
+    u = dolfinx.fem.Function(V)
+    g = 0.2                                     # simple shear u = (g·y, 0): yarn angle atan(1/g)
+    u.interpolate(lambda x: np.vstack([g * x[1], 0 * x[0]]))
+    mat = FabricMaterial(mesh, P0, u)
+    for kind in ("DG0", "P1"):
+        f = post.project_fields(post.material_fields(mat, kind))
+        ang = f["yarn_angle_deg"].x.array
+        assert np.allclose(ang, math.degrees(math.atan2(1.0, g)), rtol=1e-12)
+        e = f["yarn_strains"].x.array.reshape(-1, 3)
+        assert np.allclose(e[:, 0], 0.0, atol=1e-14)
+        assert np.allclose(e[:, 1], 0.5 * math.log(1 + g * g), rtol=1e-12)
+        assert np.allclose(e[:, 2], 0.0, atol=1e-14)     # warp spacing unchanged
