@@ -23,7 +23,8 @@ def main(argv=None) -> int:
     sub.add_parser("list", help="the scenes, one line each")
     runp = sub.add_parser("run", help="run a scene", add_help=False)
     runp.add_argument("scene", nargs="?")
-    if not argv or argv[0] not in ("list", "run"):
+    sub.add_parser("study", help="speed vs accuracy sweep (see 'study --help')", add_help=False)
+    if not argv or argv[0] not in ("list", "run", "study"):
         top.print_help()
         return 0 if not argv or argv[0] in ("-h", "--help") else 2
     scenes = _scenes()
@@ -31,6 +32,8 @@ def main(argv=None) -> int:
         for name, mod in scenes.items():
             print(f"{name:20s} {mod.SUMMARY}")
         return 0
+    if argv[0] == "study":
+        return study_main(argv[1:], scenes)
     rest = argv[1:]
     if not rest or rest[0].startswith("-"):
         print("usage: fabric-dolfinx run SCENE --out DIR [options]; scenes: " + ", ".join(scenes),
@@ -50,6 +53,33 @@ def main(argv=None) -> int:
     mod.add_arguments(sp)
     args = sp.parse_args(rest[1:])
     return run_scene(mod, args)
+
+
+def study_main(argv, scenes) -> int:
+    """``fabric-dolfinx study``: sweep, CSV, charts (serial driver; runs are subprocesses)."""
+    from . import study
+    sp = argparse.ArgumentParser(prog="fabric-dolfinx study", description=study.__doc__.splitlines()[0])
+    sp.add_argument("--out", type=Path, default=Path("results") / "study")
+    sp.add_argument("--level", choices=["quick", "full"], default="quick",
+                    help="quick: a reduced sweep (CI); full: every configuration")
+    sp.add_argument("--scenes", default="all", help="comma-separated scene names, default all")
+    sp.add_argument("--ranks", type=int, default=1, help="MPI ranks per run (mpirun), default 1")
+    sp.add_argument("--timeout-s", type=float, default=900.0, help="per run, default 900 s")
+    a = sp.parse_args(argv)
+    names = list(scenes) if a.scenes == "all" else a.scenes.split(",")
+    bad = [n for n in names if n not in scenes]
+    if bad:
+        print(f"fabric-dolfinx study: unknown scene(s) {bad}; known: {', '.join(scenes)}",
+              file=sys.stderr)
+        return 2
+    if a.ranks < 1:
+        print("fabric-dolfinx study: --ranks must be >= 1", file=sys.stderr)
+        return 2
+    csv_path = study.sweep({n: scenes[n] for n in names}, a.out, a.level, a.ranks, a.timeout_s)
+    for f in study.charts(csv_path, a.out):
+        print(f"[study] chart {f}")
+    print(f"[study] table {csv_path}")
+    return 0
 
 
 def run_scene(mod, args) -> int:

@@ -16,6 +16,7 @@ import logging
 
 import numpy as np
 import ufl
+import dolfinx
 from mpi4py import MPI
 
 from . import compat, law
@@ -124,12 +125,22 @@ class FabricMaterial(_StateMaterial):
         q = self.qmap
         self.warp0 = q.function((gdim,), "warp0")
         self.weft0 = q.function((gdim,), "weft0")
-        q.set_from(self.warp0, self._pad(params.warp0_m if warp0 is None else warp0, gdim))
-        q.set_from(self.weft0, self._pad(params.weft0_m if weft0 is None else weft0, gdim))
+        a_in = self._pad(params.warp0_m if warp0 is None else warp0, gdim)
+        b_in = self._pad(params.weft0_m if weft0 is None else weft0, gdim)
+        q.set_from(self.warp0, a_in)
+        q.set_from(self.weft0, b_in)
         self.normal0 = ufl.CellNormal(mesh) if self.surface else None
         self._validate_vectors()
 
-        F, a0, b0 = self.F, self.warp0, self.weft0
+        # Uniform initial vectors enter the forms as Constants (no per-point coefficient data
+        # to pack: cheaper assembly); the quadrature copies above hold them for state and output.
+        F = self.F
+        if isinstance(a_in, np.ndarray) and isinstance(b_in, np.ndarray):
+            a0 = dolfinx.fem.Constant(mesh, a_in.astype(compat.scalar_type()))
+            b0 = dolfinx.fem.Constant(mesh, b_in.astype(compat.scalar_type()))
+        else:
+            a0, b0 = self.warp0, self.weft0
+        self._a0, self._b0 = a0, b0
         kin = self.kin = law.Kinematics(F, a0, b0)
         c = params.thickness_m
         extra = ufl.zero((gdim, gdim))
@@ -237,7 +248,7 @@ class FabricMaterial(_StateMaterial):
 
     def energy_density(self):
         """Stored energy per reference area [J/m²] (total form; constant or sharp Ẽb)."""
-        return law.total_energy(self.F, self.warp0, self.weft0, self.params, self.normal0)
+        return law.total_energy(self.F, self._a0, self._b0, self.params, self.normal0)
 
 
 class OrthotropicMaterial(_StateMaterial):

@@ -148,11 +148,13 @@ class Union(Shape):
         self.shapes = shapes
 
     def distance(self, p):
-        ds, ns = zip(*(s.distance(p) for s in self.shapes))
-        D = np.stack(ds, axis=1)
-        k = np.argmin(D, axis=1)
-        i = np.arange(len(k))
-        return D[i, k], np.stack(ns, axis=1)[i, k]
+        d, n = self.shapes[0].distance(p)
+        for s in self.shapes[1:]:
+            d2, n2 = s.distance(p)
+            take = d2 < d
+            d = np.where(take, d2, d)
+            n = np.where(take[:, None], n2, n)
+        return d, n
 
 
 class Intersection(Shape):
@@ -164,11 +166,13 @@ class Intersection(Shape):
         self.shapes = shapes
 
     def distance(self, p):
-        ds, ns = zip(*(s.distance(p) for s in self.shapes))
-        D = np.stack(ds, axis=1)
-        k = np.argmax(D, axis=1)
-        i = np.arange(len(k))
-        return D[i, k], np.stack(ns, axis=1)[i, k]
+        d, n = self.shapes[0].distance(p)
+        for s in self.shapes[1:]:
+            d2, n2 = s.distance(p)
+            take = d2 > d
+            d = np.where(take, d2, d)
+            n = np.where(take[:, None], n2, n)
+        return d, n
 
 
 # ------------------------------------------------------------------------------------ motion
@@ -273,13 +277,15 @@ class RigidTool:
         """Signed distance [m] and outward normal of points x (m, 3) to the tool at time t."""
         return self.shape.distance(np.asarray(x, dtype=float) - self.translation(t))
 
-    def contact(self, x, v, t, stiffness, offset, slip_velocity):
+    def contact(self, x, v, t, stiffness, offset, slip_velocity, stick_limit=None):
         """Penalty normal force and regularised Coulomb friction on nodes x (m, 3) with velocity
         v (m, 3) at time t.
 
         stiffness : penalty stiffness per node [N/m] (scalar or (m,)); offset : the contact
         surface stands ``offset`` [m] off the tool (half the fabric thickness); slip_velocity :
-        regularisation speed ε [m/s] of f_t = −μ|f_n|·v_t/√(|v_t|² + ε²)."""
+        regularisation speed ε [m/s] of f_t = −μ|f_n|·v_t/√(|v_t|² + ε²); stick_limit : optional
+        m/Δt per node [kg/s]: |f_t| is capped at (m/Δt)·|v_t|, the force that stops the relative
+        sliding within one explicit step (so friction never reverses it: stable for any ε)."""
         d, n = self.distance(x, t)
         g = d - offset
         pen = g < 0
@@ -292,31 +298,34 @@ class RigidTool:
             np_ = n[pen]
             vt = vr - np.sum(vr * np_, axis=1)[:, None] * np_
             s = np.sqrt(np.sum(vt * vt, axis=1) + slip_velocity ** 2)
-            fric[pen] = -(self.friction * fn_mag[pen] / s)[:, None] * vt
+            coef = self.friction * fn_mag[pen] / s
+            if stick_limit is not None:
+                coef = np.minimum(coef, np.broadcast_to(stick_limit, g.shape)[pen])
+            fric[pen] = -coef[:, None] * vt
         energy = float(0.5 * np.sum(k[pen] * g[pen] ** 2))
         return ContactForces(fn + fric, fn, fric, g, energy)
 
 
 # ------------------------------------------------------------------------ the paper's moulds
-def dome_on_base(radius_m=0.097, base_radius_m=0.26, base_thickness_m=0.05):
-    """Lower mould: a hemisphere of ``radius_m`` on a flat base (top face z = 0) reaching
-    ``base_radius_m`` from the centre (a cylinder of ``base_thickness_m`` under z = 0)."""
+def dome_on_base(radius_m=0.097, base_radius_m=None):
+    """Lower mould: a hemisphere of ``radius_m`` on a flat base, top face z = 0.
+
+    base_radius_m None: the base is the half-space z ≤ 0 (cheapest; the paper's base reaches
+    260 mm, beyond the blank's 226 mm corner); a number: a 50 mm thick disc of that radius."""
     R = _pos("radius_m", radius_m)
+    if base_radius_m is None:
+        return Union(Sphere(R), HalfSpace((0.0, 0.0, 0.0), (0.0, 0.0, 1.0)))
     Rb = _pos("base_radius_m", base_radius_m)
     if Rb <= R:
         raise ValueError(f"base_radius_m must exceed radius_m = {R}, got {base_radius_m}")
-    t = _pos("base_thickness_m", base_thickness_m)
-    return Union(Sphere(R), Cylinder(Rb, t, centre=(0.0, 0.0, -0.5 * t)))
+    return Union(Sphere(R), Cylinder(Rb, 0.05, centre=(0.0, 0.0, -0.025)))
 
 
-def cavity_block(radius_m=0.100, gap_m=0.003, block_height_m=0.2):
-    """Upper mould in its closed position: a block whose flat face is at z = ``gap_m`` with a
-    hemispherical cavity of ``radius_m`` about the origin (the dome's centre)."""
+def cavity_block(radius_m=0.100, gap_m=0.003):
+    """Upper mould in its closed position: the half-space above its flat face z = ``gap_m`` minus
+    a hemispherical cavity of ``radius_m`` about the origin (the dome's centre)."""
     Rc = _pos("radius_m", radius_m)
     gap = _pos("gap_m", gap_m, allow_zero=True)
-    H = _pos("block_height_m", block_height_m)
     if gap >= Rc:
         raise ValueError(f"gap_m must be below radius_m = {Rc}, got {gap_m}")
-    return Intersection(HalfSpace((0.0, 0.0, gap), (0.0, 0.0, -1.0)),
-                        HalfSpace((0.0, 0.0, gap + H), (0.0, 0.0, 1.0)),
-                        Sphere(Rc, inverted=True))
+    return Intersection(HalfSpace((0.0, 0.0, gap), (0.0, 0.0, -1.0)), Sphere(Rc, inverted=True))

@@ -204,3 +204,23 @@ def test_bad_parameters(comm, monkeypatch, name, params, word):
 
 def test_available():
     assert {"square_sheet", "bias_specimen"} <= set(meshing.available())
+
+
+def test_build_error_reaches_all_ranks(comm, monkeypatch):
+    """An exception in build() on rank 0 is raised on every rank (no rank left waiting)."""
+    real = meshing.load_module("square_sheet")
+
+    class Broken:
+        DEFAULTS, TAGS, GDIM = real.DEFAULTS, real.TAGS, real.GDIM
+        validate = staticmethod(real.validate)
+
+        @staticmethod
+        def build(model, **params):
+            raise KeyError("boom")
+
+    monkeypatch.setattr(meshing, "load_module", lambda name: Broken)
+    with pytest.raises(RuntimeError, match="boom"):
+        meshing.specimen_mesh("square_sheet", comm)
+    monkeypatch.undo()
+    sm = meshing.square_sheet(comm, n=2)        # gmsh was finalised: a new mesh builds fine
+    assert num_cells(sm) == 4

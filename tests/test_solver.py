@@ -214,6 +214,16 @@ def test_petsc_options_and_prefix(comm):
     assert reason_text(-5) == "DIVERGED_MAX_IT" and reason_text(2) == "CONVERGED_FNORM_ABS"
 
 
+def test_snes_monitor_option(comm, capfd):
+    sq = Square(comm, petsc_options={"snes_monitor": None})
+    sq.set_stretch(1.1)
+    res = sq.problem.solve()
+    out = capfd.readouterr().out
+    assert res.converged
+    if comm.rank == 0:                  # PETSc prints on the first rank of the communicator
+        assert out.count("SNES Function norm") == res.iterations + 1
+
+
 @pytest.mark.parametrize("kw, name", [({"force_scale_N": 0.0}, "force_scale_N"),
                                       ({"rtol": -1.0}, "rtol"), ({"max_it": 0}, "max_it"),
                                       ({"rtol_abs": float("nan")}, "rtol_abs")])

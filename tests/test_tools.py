@@ -31,15 +31,19 @@ def test_plane_box_cylinder():
 
 
 def test_dome_on_base_and_cavity():
-    lower = T.dome_on_base(0.097, 0.26)
-    pts = np.array([[0, 0, 0.1], [0.15, 0.0, 0.002], [0.097 * math.cos(0.3), 0, 0.097 * math.sin(0.3)]])
-    d, n = lower.distance(pts)
-    assert np.allclose(d, [0.003, 0.002, 0.0], atol=1e-15)
-    assert np.allclose(n[:2], [[0, 0, 1], [0, 0, 1]])
+    for lower in (T.dome_on_base(0.097), T.dome_on_base(0.097, 0.26)):
+        _check_lower(lower)
     upper = T.cavity_block(0.100, 0.003)
     d, n = upper.distance(np.array([[0, 0, 0.0973], [0.15, 0.0, 0.00029]]))
     assert np.allclose(d, [0.0027, 0.00271])
     assert np.allclose(n, [[0, 0, -1], [0, 0, -1]])
+
+
+def _check_lower(lower):
+    pts = np.array([[0, 0, 0.1], [0.15, 0.0, 0.002], [0.097 * math.cos(0.3), 0, 0.097 * math.sin(0.3)]])
+    d, n = lower.distance(pts)
+    assert np.allclose(d, [0.003, 0.002, 0.0], atol=1e-15)
+    assert np.allclose(n[:2], [[0, 0, 1], [0, 0, 1]])
 
 
 def test_smooth_stroke():
@@ -85,3 +89,12 @@ def test_bad_input():
         T.RigidTool("x", T.Sphere(1.0), friction=-0.1)
     with pytest.raises(ValueError, match="base_radius_m"):
         T.dome_on_base(0.1, 0.05)
+
+
+def test_friction_stick_limit():
+    tool = T.RigidTool("plate", T.HalfSpace((0, 0, 0), (0, 0, 1)), friction=0.5)
+    x = np.array([[0.0, 0.0, -0.001]])
+    v = np.array([[1e-3, 0.0, 0.0]])
+    c = tool.contact(x, v, 0.0, 1.0e6, 0.0, 1e-6, stick_limit=2.0)
+    # μ|f_n| = 500 N would reverse the sliding; the cap (m/Δt)·|v_t| = 2e-3 N stops it exactly
+    assert np.allclose(c.friction_force, [[-2.0e-3, 0.0, 0.0]])

@@ -101,6 +101,8 @@ class BiasConfig:
     max_it: int = 25
     newton_rtol: float = 1e-10
     newton_atol_N: float = 1.5e-5
+    newton_force_rtol: float = 1e-6
+    petsc_options: dict = None
 
     def validate(self) -> "BiasConfig":
         """ValueError naming the bad field (before any work)."""
@@ -124,6 +126,7 @@ class BiasConfig:
         num("dt_max", 0.0, self.elongation, hi_open=False)
         num("newton_rtol", 0.0, 1.0)
         num("newton_atol_N", 0.0, 1e3)
+        num("newton_force_rtol", 0.0, 1e-2, lo_open=False)
         num("centre_radius_m", 0.0, 0.5 * (self.length_m - self.width_m))
         if self.mesh_kind not in MESH_KINDS:
             raise ValueError(f"mesh_kind must be one of {MESH_KINDS}, got {self.mesh_kind!r}")
@@ -196,7 +199,8 @@ class BiasExtension:
         self.problem = SNESProblem(R, u, bcs, mat.tangent(R),
                                    force_scale_N=self.fab.warp_rigidity_N,
                                    rtol_abs=cfg.newton_atol_N / self.fab.warp_rigidity_N,
-                                   rtol=cfg.newton_rtol, max_it=cfg.max_it)
+                                   rtol=cfg.newton_rtol, max_it=cfg.max_it,
+                                   petsc_options=cfg.petsc_options)
         self._force = ReactionForce(mat, V, ft, top, 1)
         # measurements (forms and expressions compiled once)
         x = ufl.SpatialCoordinate(mesh)
@@ -251,6 +255,9 @@ class BiasExtension:
         zone1 = np.abs(x[:, 1]) >= np.abs(x[:, 0]) + self.D / 2
         dev1 = np.abs(v[zone1, 3] - 90.0).max(initial=0.0)
         mx = lambda a: comm.allreduce(float(a), op=MPI.MAX)
+        sy = self.fab.shear_yarn
+        njam = int((v[:, 2] < sy.jamming_strain).sum()) if self.cfg.jamming else 0
+        njam, npts = comm.allreduce(np.array([njam, len(v)]), op=MPI.SUM)
         return {"elongation": float(elongation),
                 "kinematic_angle_deg": float(kinematic_angle_deg(
                     elongation, self.cfg.length_m, self.cfg.width_m)),
@@ -262,6 +269,7 @@ class BiasExtension:
                 "max_weft_strain": mx(v[:, 1].max(initial=-np.inf)),
                 "min_yarn_strain": -mx(-v[:, :2].min(initial=np.inf)),
                 "min_yarn_angle_deg": -mx(-v[:, 3].min(initial=np.inf)),
+                "jammed_fraction": float(njam / npts),
                 "zone1_mean_angle_deg": self._sum(self._zone1_angle) / self._zone1_area,
                 "zone1_max_deviation_deg": mx(dev1)}
 
@@ -308,12 +316,20 @@ class BiasExtension:
         H = cfg.length_m
         past = [(0.0, u.x.array.copy())]           # converged (t, u), newest last (<= 3)
 
+        force, smooth = [0.0], [True]
+
         def set_load(t):
             self._pull.value = self._pull_factor * t * H
+            # Newton stops at |R| < max(newton_atol_N, newton_force_rtol * last clamp force)
+            self.problem.snes.setTolerances(atol=max(cfg.newton_atol_N,
+                                                     cfg.newton_force_rtol * force[0]))
             tc = past[-1][0]
-            if cfg.predictor and len(past) > 1 and t > tc:
-                # Lagrange extrapolation through the last converged states (order <= predictor)
-                pts = past[-(min(cfg.predictor, len(past) - 1) + 1):]
+            # Lagrange extrapolation through the last converged states: order cfg.predictor
+            # while the path is smooth, linear once points have jammed (the switch of Ẽb puts
+            # kinks into the path, where a higher order overshoots)
+            order = cfg.predictor if smooth[0] else min(cfg.predictor, 1)
+            if order and len(past) > 1 and t > tc:
+                pts = past[-(min(order, len(past) - 1) + 1):]
                 ts = [p[0] for p in pts]
                 u.x.array[:] = 0.0
                 for i, (ti, ui) in enumerate(pts):
@@ -327,6 +343,8 @@ class BiasExtension:
 
         def monitor(rec):
             row = self.measure(rec["t"])
+            force[0] = abs(row["clamp_force_N"]) * self._pull_factor
+            smooth[0] = smooth[0] and row["jammed_fraction"] == 0.0
             row.update(step=len(self.rows) + 1, iterations=rec["iterations"],
                        cutbacks=rec["cutbacks"], dt=rec["dt"], wall_time_s=rec["wall_time_s"])
             self.rows.append(row)
@@ -338,8 +356,11 @@ class BiasExtension:
                                    dt_max=cfg.dt_max, on_commit=commit, monitor=monitor,
                                    log=log, quiet=log is None)
             self.history += hist
-            last = hist[-1]
-            dt = last["dt"] * (1.5 if last["iterations"] <= 4 else 1.0)
+            # next segment: the step the stepper was using before it clipped the last one
+            prev, last = hist[max(len(hist) - 2, 0)], hist[-1]
+            dt = prev["dt"] * (1.5 if prev["iterations"] <= 4 else 1.0)
+            if last["iterations"] > 4:
+                dt = min(dt, prev["dt"])
             t0 = stop
             if on_stop is not None:
                 on_stop(stop)

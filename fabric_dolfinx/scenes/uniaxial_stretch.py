@@ -109,3 +109,19 @@ def run(args, out, log):
             "newton_iterations_total": sum(h["iterations"] for h in history),
             "wall_time_s": time.perf_counter() - t_start,
             "files": ["results.json", "force_stretch.png", "fields.xdmf"]}
+
+
+# ------------------------------------------------------------------- speed/accuracy study
+STUDY = {
+    "goal": 1e-8,
+    "error": "relative error of the edge force against the closed form",
+    "quick": [{"n": 4, "form": "total"}, {"n": 4, "form": "single-frame", "steps": 2}],
+    "full": [{"n": n, "cell": c, "form": f, "steps": s}
+             for n in (4, 10, 40) for c in ("quadrilateral", "triangle")
+             for f in ("total", "incremental", "single-frame") for s in (1, 4, 16)],
+}
+
+
+def metrics(res: dict):
+    """(error, status) of one run for the study."""
+    return res["final"]["relative_error"], "ok"

@@ -224,7 +224,8 @@ class ExplicitDynamics:
         fc = np.zeros_like(x)
         out = {}
         for tc in self.tools:
-            c = tc.tool.contact(x, v, t, self.k_pen, tc.offset_m, self.eps_v)
+            c = tc.tool.contact(x, v, t, self.k_pen, tc.offset_m, self.eps_v,
+                                stick_limit=self.m / self.dt)
             fc += c.force
             out[tc.tool.name] = c
         return fc, out

@@ -1,0 +1,38 @@
+"""The speed/accuracy study runs from the CLI, resumes, and writes its CSV and charts."""
+import csv
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from fabric_dolfinx import study
+from fabric_dolfinx.scenes import registry
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_pareto_front_of_known_points():
+    pts = [(1.0, 1.0), (2.0, 0.5), (3.0, 0.7), (0.5, 2.0), (4.0, 0.1)]
+    assert sorted(study.pareto(pts)) == [0, 1, 3, 4]
+
+
+@pytest.mark.serial
+def test_quick_study_has_passing_and_failing_runs_per_scene(tmp_path):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    cmd = [sys.executable, "-m", "fabric_dolfinx", "study", "--out", str(tmp_path)]
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=600)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    rows = list(csv.DictReader(open(tmp_path / "study.csv")))
+    scenes = [n for n, m in registry().items() if getattr(m, "STUDY", None)]
+    assert scenes
+    for s in scenes:
+        st = {row["status"] for row in rows if row["scene"] == s}
+        assert "ok" in st and st - {"ok"}, (s, st)
+        assert (tmp_path / f"{s}_pareto.png").stat().st_size > 0
+        assert (tmp_path / f"{s}_stability.png").stat().st_size > 0
+    # resuming runs nothing again
+    r2 = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=600)
+    assert r2.returncode == 0 and "skip (done)" in r2.stdout
+    assert len(list(csv.DictReader(open(tmp_path / "study.csv")))) == len(rows)
