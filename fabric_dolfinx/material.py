@@ -48,7 +48,7 @@ class _StateMaterial:
             quadrature_degree = default_quadrature_degree(V)
         self.qmap = QuadratureMap(mesh, quadrature_degree)
         self.dx = self.qmap.dx
-        self._updates = []          # (compiled trial expression, committed Function, scratch)
+        self._updates = []          # committed state Functions, in the order of self._trial
         self.F = ufl.Identity(mesh.geometry.dim) + ufl.grad(u)
 
     def _state(self, shape, name, trial_expr):
@@ -58,24 +58,37 @@ class _StateMaterial:
         return f
 
     def _compile_updates(self):
+        """One Expression for all trial state values (stacked), compiled once."""
+        self._updates = [f for f, _ in self._pending]
+        comps = []
         for f, expr in self._pending:
-            scratch = self.qmap.function(tuple(f.ufl_shape), f.name + "_trial")
-            self._updates.append((self.qmap.compile(expr), f, scratch))
+            shape = tuple(f.ufl_shape)
+            if shape == ():
+                comps.append(expr)
+            elif len(shape) == 1:
+                comps += [expr[i] for i in range(shape[0])]
+            else:
+                comps += [expr[i, j] for i in range(shape[0]) for j in range(shape[1])]
+        self._sizes = [int(np.prod(f.ufl_shape)) if f.ufl_shape else 1 for f in self._updates]
+        self._trial = self.qmap.compile(ufl.as_vector(comps)) if comps else None
         self._pending = []
 
     def commit(self):
         """Accept the current u: the trial state becomes the committed state.
 
-        Every trial value is evaluated first and copied only when all are finite, so a failed
-        state never corrupts the committed one (a ValueError is raised instead)."""
-        for compiled, _, scratch in self._updates:
-            self.qmap.evaluate(compiled, scratch)
-        bad = [f.name for _, f, s in self._updates if not np.all(np.isfinite(s.x.array))]
-        bad = self.mesh.comm.allreduce(bad, op=MPI.SUM)
-        if bad:
+        All trial values are evaluated first (one compiled Expression) and copied only when all
+        are finite, so a failed state never corrupts the committed one (ValueError instead)."""
+        if self._trial is None:
+            return
+        vals = self.qmap.eval(self._trial)                   # (n_owned_points, sum of sizes)
+        ok = self.mesh.comm.allreduce(bool(np.all(np.isfinite(vals))), op=MPI.LAND)
+        if not ok:
+            bad = [f.name for f, c in zip(self._updates, np.split(vals, np.cumsum(self._sizes)[:-1], axis=1))
+                   if not np.all(np.isfinite(c))]
+            bad = self.mesh.comm.allreduce(bad, op=MPI.SUM)
             raise ValueError(f"commit refused: non-finite trial state in {sorted(set(bad))}")
-        for _, f, scratch in self._updates:
-            f.x.array[:] = scratch.x.array
+        for f, c in zip(self._updates, np.split(vals, np.cumsum(self._sizes)[:-1], axis=1)):
+            self.qmap.write(f, c)
 
     def revert(self):
         """Nothing to undo: trial values are functions of u, the committed state is untouched

@@ -42,6 +42,15 @@ class QuadratureMap:
         """Compile a UFL expression at the quadrature points (do this once, outside loops)."""
         return compat.expression(expr, self.points)
 
+    def eval(self, compiled) -> np.ndarray:
+        """Values (n_owned_cells · n_points, value size) of a compiled Expression."""
+        vals = compat.eval_expression(compiled, self.mesh, self.owned_cells)
+        return vals.reshape(len(self.owned_cells) * self.num_points, -1)
+
+    def write(self, f, values: np.ndarray):
+        """Write owned point values (n_owned_points, size) into a quadrature Function; ghosts updated."""
+        self._write(f, values)
+
     def _write(self, f, values: np.ndarray):
         shape = f.ufl_shape
         dofs = self._spaces[tuple(shape)][1][self.owned_cells]
