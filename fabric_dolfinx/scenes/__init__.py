@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import importlib
 
-_MODULES = ["uniaxial_stretch", "bias_extension"]
+_MODULES = ["uniaxial_stretch", "bias_extension", "hemisphere_drape", "simple_shear", "pure_shear"]
 
 
 def registry() -> dict:
