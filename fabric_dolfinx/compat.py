@@ -254,3 +254,11 @@ def scatter_reverse_add(x) -> None:
     import dolfinx.la
     mode = dolfinx.la.InsertMode.add if hasattr(dolfinx.la, "InsertMode") else dolfinx.la.ScatterMode.add
     x.scatter_reverse(mode)
+
+
+# ---------------------------------------------------------------------------------- PETSc
+def snes_divergence_test_off() -> int:
+    """Value of ``-snes_divergence_tolerance`` that switches SNES's divergence test off:
+    PETSC_UNLIMITED (-3) from PETSc 3.22 on, where -1 means "default" (1e4); -1 before."""
+    from petsc4py import PETSc
+    return int(getattr(PETSc, "UNLIMITED", -1))

@@ -1,7 +1,8 @@
 """Specimen meshes from the gmsh definitions in the top-level ``meshes/`` folder.
 
 Each ``meshes/<name>.py`` defines ``DEFAULTS``, ``TAGS`` (name -> integer physical tag),
-``GDIM``, ``validate(**params)`` and ``build(model, **params) -> info``. :func:`specimen_mesh`
+``GDIM``, ``validate(**params)`` and ``build(model, **params) -> info``, and optionally
+``GHOST_MODE`` ("shared_facet" when interior-facet integrals are used on the mesh). :func:`specimen_mesh`
 validates the parameters on every rank, builds the gmsh model on rank 0 only and distributes it
 with dolfinx (collective).
 """

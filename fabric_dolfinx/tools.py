@@ -40,6 +40,10 @@ class Shape:
     def distance(self, p):
         raise NotImplementedError
 
+    def sdf(self, p):
+        """Signed distance only (cheaper when the normal is not needed)."""
+        return self.distance(p)[0]
+
     def __or__(self, other):
         return Union(self, other)
 
@@ -64,6 +68,11 @@ class Sphere(Shape):
         d = L - self.radius
         return (-d, -n) if self.inverted else (d, n)
 
+    def sdf(self, p):
+        r = np.asarray(p, dtype=float) - self.centre
+        d = np.sqrt(np.einsum("ij,ij->i", r, r)) - self.radius
+        return -d if self.inverted else d
+
 
 class HalfSpace(Shape):
     """Solid {x : (x − point)·normal ≤ 0}; the plane through ``point`` with outward ``normal``."""
@@ -79,6 +88,9 @@ class HalfSpace(Shape):
     def distance(self, p):
         d = (np.asarray(p, dtype=float) - self.point) @ self.normal
         return d, np.broadcast_to(self.normal, (len(d), 3)).copy()
+
+    def sdf(self, p):
+        return (np.asarray(p, dtype=float) - self.point) @ self.normal
 
 
 class Box(Shape):
@@ -156,6 +168,12 @@ class Union(Shape):
             n = np.where(take[:, None], n2, n)
         return d, n
 
+    def sdf(self, p):
+        d = self.shapes[0].sdf(p)
+        for s in self.shapes[1:]:
+            d = np.minimum(d, s.sdf(p))
+        return d
+
 
 class Intersection(Shape):
     """Solid intersection: d = max of the members' distances, normal of the farthest member."""
@@ -173,6 +191,12 @@ class Intersection(Shape):
             d = np.where(take, d2, d)
             n = np.where(take[:, None], n2, n)
         return d, n
+
+    def sdf(self, p):
+        d = self.shapes[0].sdf(p)
+        for s in self.shapes[1:]:
+            d = np.maximum(d, s.sdf(p))
+        return d
 
 
 # ------------------------------------------------------------------------------------ motion
@@ -286,23 +310,28 @@ class RigidTool:
         regularisation speed ε [m/s] of f_t = −μ|f_n|·v_t/√(|v_t|² + ε²); stick_limit : optional
         m/Δt per node [kg/s]: |f_t| is capped at (m/Δt)·|v_t|, the force that stops the relative
         sliding within one explicit step (so friction never reverses it: stable for any ε)."""
-        d, n = self.distance(x, t)
-        g = d - offset
-        pen = g < 0
-        k = np.broadcast_to(np.asarray(stiffness, dtype=float), g.shape)
-        fn_mag = np.where(pen, -k * g, 0.0)
-        fn = fn_mag[:, None] * n
-        fric = np.zeros_like(fn)
-        if self.friction > 0 and pen.any():
+        x = np.asarray(x, dtype=float)
+        xs = x - self.translation(t)
+        g = self.shape.sdf(xs) - offset
+        pen = np.flatnonzero(g < 0)
+        fn = np.zeros_like(x)
+        fric = np.zeros_like(x)
+        if pen.size == 0:
+            return ContactForces(fn, fn, fric, g, 0.0)
+        _, n = self.shape.distance(xs[pen])
+        gp = g[pen]
+        k = np.broadcast_to(np.asarray(stiffness, dtype=float), g.shape)[pen]
+        fn_mag = -k * gp
+        fn[pen] = fn_mag[:, None] * n
+        if self.friction > 0:
             vr = v[pen] - self.velocity(t)
-            np_ = n[pen]
-            vt = vr - np.sum(vr * np_, axis=1)[:, None] * np_
-            s = np.sqrt(np.sum(vt * vt, axis=1) + slip_velocity ** 2)
-            coef = self.friction * fn_mag[pen] / s
+            vt = vr - np.einsum("ij,ij->i", vr, n)[:, None] * n
+            s = np.sqrt(np.einsum("ij,ij->i", vt, vt) + slip_velocity ** 2)
+            coef = self.friction * fn_mag / s
             if stick_limit is not None:
                 coef = np.minimum(coef, np.broadcast_to(stick_limit, g.shape)[pen])
             fric[pen] = -coef[:, None] * vt
-        energy = float(0.5 * np.sum(k[pen] * g[pen] ** 2))
+        energy = float(0.5 * np.sum(k * gp * gp))
         return ContactForces(fn + fric, fn, fric, g, energy)
 
 

@@ -87,14 +87,15 @@ def test_equator_angle_against_the_continuum_chebyshev_net():
 
 
 def test_whole_blank_at_1mm_within_a_second():
+    """CPU time of this process (wall time on a shared, loaded machine measures the others)."""
     best = min(_timed(lambda: fishnet_drape(spacing_m=0.001)) for _ in range(3))
     assert best < 1.0
 
 
 def _timed(f):
-    t = time.perf_counter()
+    t = time.process_time()
     f()
-    return time.perf_counter() - t
+    return time.process_time() - t
 
 
 @pytest.mark.parametrize("kw, name", [({"spacing_m": 0.0}, "spacing_m"), ({"spacing_m": 0.5}, "spacing_m"),

@@ -98,3 +98,12 @@ def test_friction_stick_limit():
     c = tool.contact(x, v, 0.0, 1.0e6, 0.0, 1e-6, stick_limit=2.0)
     # μ|f_n| = 500 N would reverse the sliding; the cap (m/Δt)·|v_t| = 2e-3 N stops it exactly
     assert np.allclose(c.friction_force, [[-2.0e-3, 0.0, 0.0]])
+
+
+def test_sdf_matches_distance():
+    rng = np.random.default_rng(1)
+    p = rng.uniform(-0.3, 0.3, size=(200, 3))
+    for s in (T.Sphere(0.1), T.Sphere(0.1, inverted=True), T.HalfSpace((0, 0, 0.01), (0, 1, 1)),
+              T.Box((-0.1, -0.1, -0.1), (0.1, 0.05, 0.2)), T.Cylinder(0.1, 0.2),
+              T.dome_on_base(0.097), T.dome_on_base(0.097, 0.26), T.cavity_block(0.1, 0.003)):
+        assert np.allclose(s.sdf(p), s.distance(p)[0], rtol=0, atol=1e-15)

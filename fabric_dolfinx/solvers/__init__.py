@@ -1,5 +1,7 @@
-"""Solvers: quasi-static SNES with load stepping (explicit dynamics to come)."""
+"""Solvers: quasi-static SNES with load stepping; explicit central-difference dynamics."""
 from .quasistatic import (NewtonResult, SNESProblem, SolverFailure, reason_text,
                           solve_load_path)
+from .explicit import EnergyRecord, ExplicitDynamics, ExplicitInstability, ToolContact
 
-__all__ = ["NewtonResult", "SNESProblem", "SolverFailure", "reason_text", "solve_load_path"]
+__all__ = ["EnergyRecord", "ExplicitDynamics", "ExplicitInstability", "ToolContact",
+           "NewtonResult", "SNESProblem", "SolverFailure", "reason_text", "solve_load_path"]

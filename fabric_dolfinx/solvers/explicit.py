@@ -64,19 +64,20 @@ class EnergyRecord:
     damping: float
     gravity_work: float
     tool_work: float
+    initial: float = 0.0                               # U + K (+ E_pen) at the start [J]
     tool_force: dict = field(default_factory=dict)     # name -> (3,) force on the tool [N]
     min_gap: dict = field(default_factory=dict)        # name -> min (d − offset) [m]
 
     @property
     def balance(self) -> float:
-        """W_tool + W_g − (U + K + E_pen + D_f + D_d) [J]."""
-        return (self.tool_work + self.gravity_work
+        """E_0 + W_tool + W_g − (U + K + E_pen + D_f + D_d) [J], E_0 the energy at the start."""
+        return (self.initial + self.tool_work + self.gravity_work
                 - (self.internal + self.kinetic + self.penalty + self.friction + self.damping))
 
     def as_dict(self):
         d = {k: getattr(self, k) for k in ("step", "t", "dt", "dt_estimate", "internal", "kinetic",
                                             "penalty", "friction", "damping", "gravity_work",
-                                            "tool_work")}
+                                            "tool_work", "initial")}
         d["balance"] = self.balance
         d["tool_force_N"] = {k: np.asarray(v).tolist() for k, v in self.tool_force.items()}
         d["min_gap_m"] = dict(self.min_gap)
@@ -146,7 +147,8 @@ class ExplicitDynamics:
         self.form = compat.form(internal_force)
         self.energy_form = compat.form(energy) if energy is not None else None
         self.f_int = dolfinx.fem.Function(V)
-        self.X0 = V.tabulate_dof_coordinates()[:self.n_own, :3].copy()
+        self._Xall = V.tabulate_dof_coordinates()[:, :3].copy()     # owned + ghost nodes
+        self.X0 = self._Xall[:self.n_own]
         # lumped mass: m_i = ∫ ρ φ_i dA (each component)
         w = ufl.TestFunction(V)
         mf = compat.form(self.rho * self.mass_scaling * sum(w[i] for i in range(self.bs))
@@ -160,6 +162,8 @@ class ExplicitDynamics:
         for dofs, comp in fixed:
             d = np.asarray(dofs, dtype=np.int64)
             self.free[d[d < self.n_own], comp] = False
+        self._freef = self.free.astype(float)
+        self._inv_m = 1.0 / self.m[:, None]
         self.cells = compat.cell_dofs(V)[:compat.num_owned_cells(mesh)]
         self.v = np.zeros((self.n_own, self.bs))
         self.t, self.step_count = 0.0, 0
@@ -170,6 +174,7 @@ class ExplicitDynamics:
         self.dt = self.dt_factor * self.dt_estimate
         self.acc = {"tool_work": 0.0, "friction": 0.0, "damping": 0.0}   # local sums
         self._last_contact = {}
+        self._E0 = None
         self.history = []
         self.timing = {"assemble_s": 0.0, "step_s": 0.0, "steps": 0}
 
@@ -185,9 +190,7 @@ class ExplicitDynamics:
     def estimate_dt(self, include_contact=True) -> float:
         """Stable Δt estimate [s] from the current cell stiffness and altitudes (global min)."""
         arr = self.u.x.array.reshape(-1, self.bs)
-        Xall = self.V.tabulate_dof_coordinates()[:, :3] if not hasattr(self, "_Xall") else self._Xall
-        self._Xall = Xall
-        P = Xall[self.cells] + arr[self.cells]                 # (nc, 3, 3)
+        P = self._Xall[self.cells] + arr[self.cells]           # (nc, 3, 3)
         e = np.stack([P[:, 1] - P[:, 0], P[:, 2] - P[:, 1], P[:, 0] - P[:, 2]], axis=1)
         L = np.linalg.norm(e, axis=2)
         A = 0.5 * np.linalg.norm(np.cross(e[:, 0], -e[:, 2]), axis=1)
@@ -220,6 +223,15 @@ class ExplicitDynamics:
             return float("nan")
         return self.comm.allreduce(dolfinx.fem.assemble_scalar(self.energy_form), op=MPI.SUM)
 
+    def _acceleration(self, u_own, v):
+        """a^n from u^n and v^{n−½} (damping and friction explicit); fixed components zeroed."""
+        x = self.X0 + u_own
+        fint = self.internal_force()
+        fc, contacts = self._contact(x, v, self.t)
+        a = self.gravity + (fc - fint) * self._inv_m - self.damping * v
+        a *= self._freef
+        return a, contacts
+
     def _contact(self, x, v, t):
         fc = np.zeros_like(x)
         out = {}
@@ -235,7 +247,7 @@ class ExplicitDynamics:
         """Energies at the current step (collective)."""
         c = self._last_contact
         m = self.m[:, None]
-        loc = np.array([0.5 * np.sum(m * self._v_n ** 2) if hasattr(self, "_v_n") else 0.0,
+        loc = np.array([getattr(self, "_K_loc", 0.0),
                         sum(ci.penalty_energy for ci in c.values()),
                         self.acc["friction"], self.acc["damping"],
                         float(np.sum(m * self.u_own * self.gravity)), self.acc["tool_work"]])
@@ -250,6 +262,9 @@ class ExplicitDynamics:
             gaps[name] = self.comm.allreduce(gmin, op=MPI.MIN)
         rec = EnergyRecord(self.step_count, self.t, self.dt, self.dt_estimate,
                            self.internal_energy(), *glob, tool_force=forces, min_gap=gaps)
+        if self._E0 is None:
+            self._E0 = rec.internal + rec.kinetic + rec.penalty
+        rec.initial = self._E0
         return rec
 
     def _instability(self, reason):
@@ -266,8 +281,6 @@ class ExplicitDynamics:
         dt_prev = getattr(self, "_dt_prev", None)
         m = self.m[:, None]
         c = self.damping
-        g = self.gravity
-        free = self.free
         u = self.u
         arr = u.x.array.reshape(-1, self.bs)
         nloc = self.n_own
@@ -279,12 +292,9 @@ class ExplicitDynamics:
                 self.dt_estimate = self.estimate_dt()
                 self.dt = self.dt_factor * self.dt_estimate
             dt = min(self.dt, t_end - self.t) if t_end - self.t > 1e-3 * self.dt else self.dt
-            dtp = dt if dt_prev is None else dt_prev
-            x = self.X0 + arr[:nloc]
-            fint = self.internal_force()
-            fc, contacts = self._contact(x, v, self.t)
-            a = g + (fc - fint) / m - c * v
-            a[~free] = 0.0
+            # at the first step v holds v^0 (start from rest or a given velocity): half step
+            dtp = 0.0 if dt_prev is None else dt_prev
+            a, contacts = self._acceleration(arr[:nloc], v)
             v_n = v + 0.5 * dtp * a                 # velocity at t_n (energy terms)
             # work / dissipation over the step (rates at t_n times the mean step)
             hdt = 0.5 * (dtp + dt)
@@ -296,16 +306,20 @@ class ExplicitDynamics:
                 if tl.friction > 0:
                     self.acc["friction"] -= hdt * float(np.sum(ci.friction_force * (v_n - vt)))
             if c > 0:
-                self.acc["damping"] += hdt * c * float(np.sum(m * v_n * v))
-            self._v_n = v_n
+                self.acc["damping"] += hdt * c * float(np.einsum("i,ij,ij->", self.m, v_n, v))
             self._last_contact = contacts
-            if record_every and n % record_every == 0:
+            v_next = v + hdt * a                    # a is zero on fixed components
+            if (record_every and n % record_every == 0) or self._E0 is None:
+                # kinetic energy at t_n as ½·m·v^{n−½}·v^{n+½}: with U it is the energy leapfrog
+                # conserves exactly for a linear system (½·m·v_n² oscillates by O((ω·Δt)²))
+                # (at the start v^{∓½} = v^0 ∓ ½Δt·a^0)
+                v_prev = v if dt_prev is not None else v - hdt * a
+                self._K_loc = 0.5 * float(np.sum(m * v_prev * v_next))
                 rec = self.record()
                 self.history.append(rec)
                 if on_record is not None:
                     on_record(rec)
-            v += hdt * a
-            v[~free] = 0.0
+            v[:] = v_next
             arr[:nloc] += dt * v
             u.x.scatter_forward()
             self.t += dt
@@ -316,11 +330,10 @@ class ExplicitDynamics:
         self._dt_prev = dt_prev
         self.timing["step_s"] += time.perf_counter() - t_wall
         self.timing["steps"] = self.step_count
-        # final record with the forces at the end state
-        x = self.X0 + arr[:nloc]
-        self.internal_force()
-        fc, self._last_contact = self._contact(x, v, self.t)
-        self._v_n = v.copy()
+        # final record with the forces and the velocity at the end state
+        a, self._last_contact = self._acceleration(arr[:nloc], v)
+        v_next = v + (dt_prev or 0.0) * a
+        self._K_loc = 0.5 * float(np.sum(m * v * v_next))
         rec = self.record()
         self.history.append(rec)
         if on_record is not None:

@@ -1,0 +1,60 @@
+"""Drape benchmark: time per explicit step / time of a bare assemble_vector of the same
+internal-force form, at the default 1250 cells and at >= 50k cells; the fishnet drape of the
+whole blank at 1 mm. Prints the ratios (goals: <= 2 at 1250 cells, <= 1.3 at >= 50k cells,
+fishnet <= 1 s; whole drape <= 60 s on 2 cores: run the demo for that).
+
+    /usr/bin/python3 benchmarks/drape.py [--large-n 160] [--steps 300]
+    mpirun -n 2 /usr/bin/python3 benchmarks/drape.py
+"""
+import argparse
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from mpi4py import MPI  # noqa: E402
+
+from fabric_dolfinx import kinematic  # noqa: E402
+from fabric_dolfinx.scenes import hemisphere_drape as H  # noqa: E402
+
+
+def scene_args(n):
+    p = argparse.ArgumentParser()
+    H.add_arguments(p)
+    a = p.parse_args(["--n", str(n), "--frames", "0"])
+    a.quiet = True
+    return a
+
+
+def step_ratio(n, steps, comm):
+    d = H.Drape(scene_args(n), comm)
+    d.ex.run(1.0, max_steps=20)                   # warm-up (JIT, caches)
+    comm.Barrier()
+    t0 = time.perf_counter()
+    d.ex.run(1.0, max_steps=20 + steps)
+    per_step = comm.allreduce(time.perf_counter() - t0, op=MPI.MAX) / steps
+    bare = d.bare_assembly_time(repeats=max(20, steps // 2))
+    return 2 * n * n, per_step, bare
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--large-n", type=int, default=160, help="squares per side of the large mesh (2n² cells)")
+    ap.add_argument("--steps", type=int, default=300)
+    a = ap.parse_args()
+    comm = MPI.COMM_WORLD
+    rows = []
+    for n, steps in ((25, a.steps), (a.large_n, max(20, a.steps // 10))):
+        rows.append(step_ratio(n, steps, comm))
+    tk = min(kinematic.fishnet_drape(spacing_m=0.001).wall_time_s for _ in range(3))
+    if comm.rank == 0:
+        print(f"ranks: {comm.size}")
+        for cells, per_step, bare in rows:
+            print(f"{cells:7d} cells: {1e3 * per_step:8.3f} ms/step, bare assemble_vector "
+                  f"{1e3 * bare:8.3f} ms, ratio {per_step / bare:5.2f}")
+        print(f"fishnet drape, whole blank at 1 mm spacing (321 x 321 nodes): {tk:.3f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,403 @@
+"""Hemisphere draping (the paper's §3, case 4): explicit dynamics of the Table 2 blank between a
+dome and a cavity, with the fishnet (kinematic) drape beside it.
+
+Set-up (SI; choices the paper does not state are ours and documented here):
+- Lower mould: hemisphere R = 97 mm on a flat base (z = 0), fixed, friction 0.2.
+- Upper mould: hemispherical cavity R = 100 mm about the dome's centre in a block whose flat face
+  stands ``gap`` = 3 mm above the base when closed (uniform 3 mm gap, our choice), friction 0.5;
+  it starts with its face 1 mm above the blank and moves down by a C¹ ramped stroke, then holds.
+- Blank: quarter of 320 × 320 mm (symmetry planes x = 0, y = 0), yarns along the edges, Table 2
+  (Ẽa = Ẽg = 90 kN, Ẽb = 10 N, E_M = 0, c = 0.58 mm, spacing 6.25 mm), flat on the apex at the start;
+  mid-surface contact offset c/2 from each mould. Areal density 0.8 kg/m², bending rigidity
+  2e-4 N·m (see fabric_dolfinx.sheet).
+- Equator point on the diagonal (defined exactly): the point of the draped diagonal x = y at arc
+  length π(R + c/2)/2 from the apex measured along the draped diagonal (the length of the
+  offset dome's meridian from apex to equator); the yarn angle there is interpolated linearly
+  between the diagonal edges (each the mean of its two mirror cells). Apex: mean of the two cells
+  at the apex. Flange minimum: cells whose current centroid is farther than R + c from the axis.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import ufl
+import dolfinx
+from mpi4py import MPI
+
+from .. import compat, kinematic, meshing, params as P, post, sheet, tools as T
+from ..material import FabricMaterial
+from ..solvers.explicit import ExplicitDynamics, ToolContact
+from .common import facet_dofs
+
+NAME = "hemisphere-drape"
+SUMMARY = "Table 2 blank draped on a hemisphere by a cavity mould (explicit) + fishnet drape"
+
+DOME_RADIUS_M = 0.097
+CAVITY_RADIUS_M = 0.100
+
+
+def add_arguments(p):
+    p.add_argument("--n", type=int, default=25, help="squares per quarter side (2n² triangles), default 25")
+    p.add_argument("--speed", type=float, default=1.0, help="tool speed [m/s], default 1.0")
+    p.add_argument("--ramp", type=float, default=0.01, help="speed ramp time [s], default 0.01")
+    p.add_argument("--hold", type=float, default=0.01, help="hold after closing [s], default 0.01")
+    p.add_argument("--mass-scaling", type=float, default=25.0, help="mass scaling factor >= 1, default 25")
+    p.add_argument("--damping", type=float, default=20.0, help="mass-proportional damping [1/s], default 20")
+    p.add_argument("--bending", type=float, default=sheet.TABLE2_BENDING_RIGIDITY_NM,
+                   help="bending rigidity [N·m], 0 = membrane only; default 2e-4")
+    p.add_argument("--compression", choices=sheet.COMPRESSION, default="full",
+                   help="yarn compression: full (published law), none, softened")
+    p.add_argument("--softening", type=float, default=0.1, help="compression factor for 'softened'")
+    p.add_argument("--gap", type=float, default=0.003, help="flange gap when closed [m], default 0.003")
+    p.add_argument("--cavity-radius", type=float, default=CAVITY_RADIUS_M,
+                   help="upper mould cavity radius [m], default 0.100 (the paper's)")
+    p.add_argument("--penalty-factor", type=float, default=0.25, help="contact penalty k = factor·m·ω², default 0.25")
+    p.add_argument("--dt-factor", type=float, default=0.9, help="Δt / stable estimate, default 0.9")
+    p.add_argument("--no-gravity", action="store_true", help="switch gravity off")
+    p.add_argument("--frames", type=int, default=10, help="XDMF frames over the run, default 10 (0: none)")
+    p.add_argument("--kinematic-spacing", type=float, default=0.00625, help="fishnet spacing [m], default 6.25 mm")
+
+
+def _check(args):
+    if not (2 <= args.n <= 200):
+        raise ValueError(f"--n must be in [2, 200], got {args.n}")
+    for name in ("speed", "ramp", "hold", "gap", "cavity_radius"):
+        v = getattr(args, name)
+        if not (math.isfinite(v) and v > 0):
+            raise ValueError(f"--{name.replace('_', '-')} must be > 0, got {v}")
+    if args.cavity_radius <= DOME_RADIUS_M + P.table2_drape().thickness_m * (1 - 1e-9):
+        raise ValueError(f"--cavity-radius must exceed the dome radius + thickness = "
+                         f"{DOME_RADIUS_M + P.table2_drape().thickness_m} m, got {args.cavity_radius}")
+    if args.mass_scaling < 1:
+        raise ValueError(f"--mass-scaling must be >= 1, got {args.mass_scaling}")
+    if args.bending < 0 or args.damping < 0:
+        raise ValueError("--bending and --damping must be >= 0")
+    if not (0 < args.dt_factor <= 4):
+        raise ValueError(f"--dt-factor must be in (0, 4], got {args.dt_factor}")
+
+
+class Drape:
+    """Builds the model; ``run()`` integrates; ``results()`` post-processes (collective)."""
+
+    def __init__(self, args, comm=MPI.COMM_WORLD, log=None):
+        _check(args)
+        self.args, self.comm = args, comm
+        self.log = log or (lambda m: None)
+        fab = P.table2_drape()
+        self.fab = fab
+        c = fab.thickness_m
+        self.c = c
+        R = DOME_RADIUS_M
+        z0 = R + 0.5 * c
+        sm = meshing.specimen_mesh("drape_blank", comm, n=args.n, height_m=z0)
+        self.sm, mesh = sm, sm.mesh
+        self.mesh = mesh
+        V = compat.functionspace(mesh, "Lagrange", 1, (3,))
+        self.V = V
+        u = dolfinx.fem.Function(V, name="displacement_m")
+        self.u = u
+        mat = FabricMaterial(mesh, fab, u)
+        self.mat = mat
+        v = ufl.TestFunction(V)
+        kin = mat.kin
+        T_ = sheet.yarn_forces(kin, fab, args.compression, args.softening)
+        from .. import law
+        Pm = law.yarn_piola(kin, T_)
+        internal = ufl.inner(Pm, ufl.grad(v)) * mat.dx
+        energy = sheet.yarn_energy(kin, fab, args.compression, args.softening) * mat.dx
+        if args.bending > 0:
+            ds = ufl.Measure("ds", domain=mesh, subdomain_data=sm.facet_tags,
+                             metadata={"quadrature_degree": 1})
+            Eb = sheet.bending_energy(u, args.bending, symmetry=[(ds(sm.tags["sym_x"]), (1.0, 0, 0)),
+                                                                 (ds(sm.tags["sym_y"]), (0, 1.0, 0))])
+            internal = internal + ufl.derivative(Eb, u, v)
+            energy = energy + Eb
+        self.internal_form = internal
+        gap = args.gap
+        lift = z0 + 0.5 * c + 0.001 - gap                 # face 1 mm above the blank's top
+        self.lower = T.RigidTool("lower", T.dome_on_base(R), friction=0.2)
+        self.upper = T.RigidTool("upper", T.cavity_block(args.cavity_radius, gap), friction=0.5,
+                                 motion=T.SmoothStroke(lift, args.speed, min(args.ramp, lift / args.speed)),
+                                 initial_offset=(0.0, 0.0, lift))
+        fixed = [(facet_dofs(V, sm.facet_tags, sm.tags["sym_x"]), 0),
+                 (facet_dofs(V, sm.facet_tags, sm.tags["sym_y"]), 1)]
+        self.ex = ExplicitDynamics(
+            u, internal, energy, areal_density_kg_per_m2=sheet.TABLE2_AREAL_DENSITY,
+            cell_stiffness=sheet.membrane_stiffness(mat),
+            tools=[ToolContact(self.lower, 0.5 * c), ToolContact(self.upper, 0.5 * c)],
+            penalty_factor=args.penalty_factor, slip_velocity_m_per_s=0.01 * args.speed,
+            damping_per_s=args.damping, mass_scaling=args.mass_scaling, fixed=fixed,
+            gravity_m_per_s2=(0.0, 0.0, 0.0 if args.no_gravity else -9.81),
+            dt_factor=args.dt_factor, reference_speed_m_per_s=args.speed)
+        self.t_end = self.upper.motion.duration_s + args.hold
+        self.angle_q = mat.qmap.function((), "yarn_angle_deg")
+        self.angle_c = mat.qmap.compile(mat.yarn_angle_deg())
+
+    def run(self, out=None):
+        ex, a = self.ex, self.args
+        self.dt0, self.dt_est0 = ex.dt, ex.dt_estimate
+        n_steps = self.t_end / ex.dt
+        rec_every = max(1, int(n_steps / 200))
+        frames = []
+        xf = None
+        if out is not None and a.frames > 0:
+            xf = compat.xdmf_file(self.comm, out / "drape.xdmf")
+            xf.write_mesh(self.mesh)
+            self.dg0 = post.Projector(self.mesh, "DG0", dx=self.mat.dx)
+            self.angle_dg0 = dolfinx.fem.Function(self.dg0.V, name="yarn_angle_deg")
+            frame_every = max(1, int(n_steps / a.frames))
+        t0 = time.perf_counter()
+
+        def on_record(r):
+            if not a.quiet and r.step % (rec_every * 20) == 0:
+                self.log(f"step {r.step:7d} t = {r.t * 1e3:7.2f} ms  dt = {r.dt:.3g} s  U = {r.internal:.4g} J  "
+                         f"K = {r.kinetic:.3g} J  W_tool = {r.tool_work:.4g} J  F_upper,z = "
+                         f"{r.tool_force['upper'][2]:.4g} N")
+            if xf is not None and (r.step // rec_every) % max(1, frame_every // rec_every) == 0:
+                self.dg0(self.mat.yarn_angle_deg(), out=self.angle_dg0)
+                xf.write_function(self.u, r.t)
+                xf.write_function(self.angle_dg0, r.t)
+                frames.append(r.t)
+        self.history = ex.run(self.t_end, record_every=rec_every, on_record=on_record)
+        self.wall = time.perf_counter() - t0
+        if xf is not None:
+            self.dg0(self.mat.yarn_angle_deg(), out=self.angle_dg0)
+            xf.write_function(self.u, ex.t)
+            xf.write_function(self.angle_dg0, ex.t)
+            xf.close()
+        self.frames = frames
+        return self.history
+
+    def bare_assembly_time(self, repeats=50) -> float:
+        """Mean time [s] of one bare assemble_vector of the internal-force form (no scatter)."""
+        f = dolfinx.fem.Function(self.V)
+        form = self.ex.form
+        compat.assemble_vector_into(f.x.array, form)
+        self.comm.Barrier()
+        t0 = time.perf_counter()
+        for _ in range(repeats):
+            compat.assemble_vector_into(f.x.array, form)
+        return self.comm.allreduce(time.perf_counter() - t0, op=MPI.MAX) / repeats
+
+    # ---------------------------------------------------------------------- post-processing
+    def gather_cells(self):
+        """On rank 0: reference and current vertex coordinates (nc, 3, 3) and angles (nc,)."""
+        q = self.mat.qmap
+        q.evaluate(self.angle_c, self.angle_q)
+        ang = q.values(self.angle_q).reshape(-1)
+        nc = compat.num_owned_cells(self.mesh)
+        cells = compat.cell_dofs(self.V)[:nc]
+        X = self.V.tabulate_dof_coordinates()[:, :3]
+        U = self.u.x.array.reshape(-1, 3)
+        ref = X[cells]
+        cur = ref + U[cells]
+        g = [self.comm.gather(a_, root=0) for a_ in (ref, cur, ang)]
+        if self.comm.rank != 0:
+            return None
+        return tuple(np.concatenate(x) for x in g)
+
+    def results(self):
+        ex = self.ex
+        end = self.history[-1]
+        data = self.gather_cells()
+        out = None
+        if self.comm.rank == 0:
+            ref, cur, ang = data
+            out = drape_measures(ref, cur, ang, DOME_RADIUS_M, self.c)
+            out["cells"] = {"reference": ref, "current": cur, "angle_deg": ang}
+        out = self.comm.bcast(out, root=0)
+        out["penetration_max_mm"] = {k: max(0.0, -g) * 1e3 for k, g in end.min_gap.items()}
+        W = end.tool_work
+        out["energy_end_J"] = end.as_dict()
+        out["energy_balance_rel_tool_work"] = abs(end.balance) / W if W > 0 else float("nan")
+        out["dt_s"] = {"initial": self.dt0, "initial_estimate": self.dt_est0, "final": ex.dt,
+                       "final_estimate": ex.dt_estimate}
+        out["steps"] = ex.step_count
+        out["wall_time_s"] = self.wall
+        out["time_per_step_ms"] = 1e3 * self.wall / max(1, ex.step_count)
+        out["assembly_per_step_ms"] = 1e3 * ex.timing["assemble_s"] / max(1, ex.step_count)
+        return out
+
+
+def drape_measures(ref, cur, ang, R, c):
+    """Equator angle on the diagonal, apex angle, flange/dome minima from gathered cells."""
+    tol = 1e-9
+    # diagonal edges: reference vertices on x = y
+    on_diag = np.abs(ref[:, :, 0] - ref[:, :, 1]) < tol            # (nc, 3)
+    edge_cells = np.where(on_diag.sum(axis=1) == 2)[0]
+    keys = {}
+    for k in edge_cells:                       # two vertices on the diagonal: one edge
+        idx = np.where(on_diag[k])[0]
+        r0 = ref[k, idx, 0]
+        key = round(float(r0.min()), 9)
+        lo, hi = idx[np.argmin(r0)], idx[np.argmax(r0)]
+        keys.setdefault(key, []).append((k, cur[k, lo], cur[k, hi]))
+    s_keys = sorted(keys)
+    mids_ang, seg = [], []
+    for key in s_keys:
+        entries = keys[key]
+        mids_ang.append(np.mean([ang[k] for k, _, _ in entries]))
+        seg.append((entries[0][1], entries[0][2]))
+    seg = np.array(seg)                                               # (ne, 2, 3)
+    lengths = np.linalg.norm(seg[:, 1] - seg[:, 0], axis=1)
+    s_nodes = np.concatenate([[0.0], np.cumsum(lengths)])
+    s_mid = 0.5 * (s_nodes[1:] + s_nodes[:-1])
+    s_eq = 0.5 * math.pi * (R + 0.5 * c)
+    mids_ang = np.array(mids_ang)
+    eq = float(np.interp(s_eq, s_mid, mids_ang)) if s_mid[-1] > s_eq else float("nan")
+    centroid = cur.mean(axis=1)
+    rc = np.hypot(centroid[:, 0], centroid[:, 1])
+    at_apex = np.where(np.all(np.abs(ref[:, :, :2]).min(axis=1) < tol, axis=1)
+                       & (np.linalg.norm(ref[:, :, :2], axis=2).min(axis=1) < tol))[0]
+    flange = rc > R + c
+    dome = rc < R
+    return {"equator_diagonal_angle_deg": eq, "equator_arc_m": s_eq,
+            "apex_angle_deg": float(np.mean(ang[at_apex])),
+            "min_angle_flange_deg": float(ang[flange].min()) if flange.any() else float("nan"),
+            "min_angle_dome_deg": float(ang[dome].min()) if dome.any() else float("nan"),
+            "max_angle_deg": float(ang.max()),
+            "diagonal": {"arc_m": s_mid, "angle_deg": mids_ang}}
+
+
+# ------------------------------------------------------------------------------------ plots
+def _mirror(P):
+    """The four symmetric copies of plan points (..., 2)."""
+    out = []
+    for sx in (1, -1):
+        for sy in (1, -1):
+            out.append(P * np.array([sx, sy]))
+    return out
+
+
+def plots(out, res, net, history, args):
+    plt = post.plt()
+    from matplotlib.collections import PolyCollection
+    cur = res["cells"]["current"]
+    # acute angle between the yarns: the mirrored quadrants shear the other way (θ ↔ 180° − θ)
+    ang = np.minimum(res["cells"]["angle_deg"], 180.0 - res["cells"]["angle_deg"])
+    vmin, vmax = 30.0, 90.0
+    fig, axs = plt.subplots(1, 2, figsize=(12, 5.6))
+    ax = axs[0]
+    for Pm in _mirror(cur[:, :, :2] * 1e3):
+        pc = PolyCollection(Pm, array=ang, cmap="viridis", edgecolors="none")
+        pc.set_clim(vmin, vmax)
+        ax.add_collection(pc)
+    ax.set_title(f"FE drape (explicit), n = {args.n}: acute yarn angle [deg]", fontsize=10)
+    ax2 = axs[1]
+    X, Y = net.nodes[..., 0] * 1e3, net.nodes[..., 1] * 1e3
+    acute = np.minimum(net.cell_angle_deg, 180.0 - net.cell_angle_deg)
+    m = ax2.pcolormesh(X, Y, acute, cmap="viridis", vmin=vmin, vmax=vmax, shading="flat")
+    ax2.set_title(f"fishnet drape, spacing {net.spacing_m * 1e3:g} mm: acute yarn angle [deg]", fontsize=10)
+    for a_ in axs:
+        t = np.linspace(0, 2 * np.pi, 200)
+        a_.plot(97 * np.cos(t), 97 * np.sin(t), "w--", lw=0.8)
+        a_.set_aspect("equal")
+        a_.set_xlim(-230, 230)
+        a_.set_ylim(-230, 230)
+        a_.set_xlabel("x [mm]")
+        a_.set_ylabel("y [mm]")
+    fig.colorbar(m, ax=axs, shrink=0.8)
+    fig.savefig(out / "yarn_angle_plan.png", dpi=110)
+    plt.close(fig)
+
+    # edge profile (Fig. 16): free edges of the blank in plan view
+    ref = res["cells"]["reference"]
+    Lq = ref[:, :, 0].max()
+    fig, ax = plt.subplots(figsize=(6, 6))
+    edge = (np.abs(ref[:, :, 0] - Lq) < 1e-9) | (np.abs(ref[:, :, 1] - Lq) < 1e-9)
+    pts = cur[edge][:, :2] * 1e3
+    for k, Pm in enumerate(_mirror(pts)):
+        ax.plot(Pm[:, 0], Pm[:, 1], "b.", ms=3, label="FE edge" if k == 0 else None)
+    B = np.concatenate([net.nodes[0, :], net.nodes[-1, :], net.nodes[:, 0], net.nodes[:, -1]])
+    ax.plot(B[:, 0] * 1e3, B[:, 1] * 1e3, "r.", ms=2, label="fishnet edge")
+    sq = 160 * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1], [-1, -1]])
+    ax.plot(sq[:, 0], sq[:, 1], "k-", lw=1, label="initial blank")
+    t = np.linspace(0, 2 * np.pi, 200)
+    ax.plot(97 * np.cos(t), 97 * np.sin(t), "k--", lw=0.8, label="dome equator")
+    ax.set_aspect("equal")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_title("edge profile of the draped blank (plan view)")
+    fig.savefig(out / "edge_profile.png", dpi=110)
+    plt.close(fig)
+
+    # yarn angle along the diagonal
+    fig, ax = plt.subplots(figsize=(6, 4))
+    d = res["diagonal"]
+    ax.plot(np.asarray(d["arc_m"]) * 1e3, d["angle_deg"], "o-", ms=3, label="FE")
+    s, a = net.diagonal()
+    ax.plot(s * 1e3, a, "-", label="fishnet")
+    ax.axvline(res["equator_arc_m"] * 1e3, color="k", ls="--", lw=0.8, label="equator")
+    ax.set_xlabel("arc length from the apex along the diagonal [mm]")
+    ax.set_ylabel("yarn angle [deg]")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / "diagonal_angle.png", dpi=110)
+    plt.close(fig)
+
+    # energies and tool force
+    h = [r.as_dict() for r in history]
+    t = np.array([r["t"] for r in h]) * 1e3
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4))
+    for key in ("internal", "kinetic", "penalty", "friction", "damping", "gravity_work", "tool_work"):
+        axs[0].plot(t, [r[key] for r in h], label=key)
+    axs[0].plot(t, [r["balance"] for r in h], "k--", label="balance")
+    axs[0].set_xlabel("t [ms]")
+    axs[0].set_ylabel("energy [J]")
+    axs[0].legend(fontsize=7)
+    axs[1].plot(t, [r["tool_force_N"]["upper"][2] for r in h], label="upper mould, F_z (up)")
+    axs[1].plot(t, [-r["tool_force_N"]["lower"][2] for r in h], label="lower mould, −F_z (down)")
+    axs[1].set_xlabel("t [ms]")
+    axs[1].set_ylabel("force on the quarter model [N]")
+    axs[1].legend()
+    fig.tight_layout()
+    fig.savefig(out / "energy_force.png", dpi=110)
+    plt.close(fig)
+
+
+def run(args, out, log):
+    comm = MPI.COMM_WORLD
+    t_start = time.perf_counter()
+    net = kinematic.fishnet_drape(side_m=0.32, spacing_m=args.kinematic_spacing,
+                                  dome_radius_m=DOME_RADIUS_M)
+    kin_res = {"spacing_m": net.spacing_m, "wall_time_s": net.wall_time_s,
+               "equator_diagonal_angle_deg": net.equator_diagonal_angle_deg(),
+               "apex_angle_deg": net.apex_angle_deg(),
+               "min_cell_angle_deg": float(np.nanmin(net.cell_angle_deg))}
+    log(f"fishnet: equator angle {kin_res['equator_diagonal_angle_deg']:.2f} deg in {net.wall_time_s:.3f} s")
+    drape = Drape(args, comm, log)
+    log(f"explicit: dt = {drape.ex.dt:.3g} s (estimate {drape.ex.dt_estimate:.3g} s), "
+        f"t_end = {drape.t_end:.4g} s, ~{int(drape.t_end / drape.ex.dt)} steps")
+    history = drape.run(out)
+    res = drape.results()
+    bare = drape.bare_assembly_time()
+    if comm.rank == 0:
+        plots(out, res, net, history, args)
+        c = res["cells"]
+        np.savez(out / "final_cells.npz", reference=c["reference"], current=c["current"],
+                 angle_deg=c["angle_deg"])
+    cells = res.pop("cells")
+    res["bare_assembly_ms"] = 1e3 * bare
+    res["step_over_bare_assembly"] = res["time_per_step_ms"] / res["bare_assembly_ms"]
+    log(f"FE: equator {res['equator_diagonal_angle_deg']:.2f} deg, apex {res['apex_angle_deg']:.2f} deg, "
+        f"flange min {res['min_angle_flange_deg']:.2f} deg; {res['steps']} steps in {res['wall_time_s']:.1f} s "
+        f"({res['time_per_step_ms']:.3f} ms/step, bare assembly {1e3 * bare:.3f} ms)")
+    return {"config": {"n": args.n, "num_cells": 2 * args.n ** 2, "speed_m_per_s": args.speed,
+                       "ramp_s": args.ramp, "hold_s": args.hold, "mass_scaling": args.mass_scaling,
+                       "damping_per_s": args.damping, "bending_rigidity_Nm": args.bending,
+                       "compression": args.compression, "softening": args.softening,
+                       "gap_m": args.gap, "penalty_factor": args.penalty_factor,
+                       "dt_factor": args.dt_factor, "gravity": not args.no_gravity,
+                       "areal_density_kg_per_m2": sheet.TABLE2_AREAL_DENSITY,
+                       "dome_radius_m": DOME_RADIUS_M, "cavity_radius_m": args.cavity_radius,
+                       "friction": {"upper": 0.5, "lower": 0.2}, "form": "total",
+                       "params": drape.fab.as_dict()},
+            "fe": res, "kinematic": kin_res,
+            "history": [r.as_dict() for r in history],
+            "num_cells_total": len(cells["angle_deg"]) if cells is not None else None,
+            "wall_time_total_s": time.perf_counter() - t_start,
+            "files": ["results.json", "yarn_angle_plan.png", "edge_profile.png", "diagonal_angle.png",
+                      "energy_force.png", "final_cells.npz"] + (["drape.xdmf"] if args.frames > 0 else [])}

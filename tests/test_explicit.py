@@ -1,0 +1,143 @@
+"""Explicit dynamics: lumped mass, energy conservation, instability detection, contact equilibrium,
+bending energy against the closed form, and the same answer on a distributed and a serial mesh."""
+import math
+
+import numpy as np
+import pytest
+import ufl
+import dolfinx
+from mpi4py import MPI
+
+from fabric_dolfinx import compat, meshing, params as P, sheet, tools as T
+from fabric_dolfinx.material import FabricMaterial
+from fabric_dolfinx.scenes.common import facet_dofs
+from fabric_dolfinx.solvers.explicit import ExplicitDynamics, ExplicitInstability, ToolContact
+
+RHO = 0.8
+
+
+def make(comm, n=4, side=0.04, bending=2e-4, height=0.0):
+    sm = meshing.specimen_mesh("drape_blank", comm, n=n, side_m=side, height_m=height)
+    V = compat.functionspace(sm.mesh, "Lagrange", 1, (3,))
+    u = dolfinx.fem.Function(V)
+    mat = FabricMaterial(sm.mesh, P.table2_drape(shear_regularisation_N_per_m=50.0), u)
+    v = ufl.TestFunction(V)
+    Eb = sheet.bending_energy(u, bending)
+    L = mat.internal_work(v) + ufl.derivative(Eb, u, v)
+    U = mat.energy_density() * mat.dx + Eb
+    return sm, V, u, mat, L, U
+
+
+def stretch(u, eps):
+    """u = eps·(x, y, 0) on the owned and ghost dofs."""
+    x = u.function_space.tabulate_dof_coordinates()
+    a = u.x.array.reshape(-1, 3)
+    a[:, 0] = eps * x[:, 0]
+    a[:, 1] = -0.5 * eps * x[:, 1]
+
+
+def test_lumped_mass_is_the_areal_density_times_area(comm):
+    sm, V, u, mat, L, U = make(comm)
+    ex = ExplicitDynamics(u, L, U, areal_density_kg_per_m2=RHO, mass_scaling=4.0,
+                          cell_stiffness=sheet.membrane_stiffness(mat), gravity_m_per_s2=(0, 0, 0))
+    assert ex.total_mass == pytest.approx(RHO * 4.0 * 0.02 * 0.02, rel=1e-12)
+    # the estimate is the 1D bar limit h/c on the smallest altitude: c = √(Ẽ/(s·ρ))
+    c = math.sqrt(9.0e4 / 0.00625 / (4.0 * RHO))
+    assert ex.dt_estimate == pytest.approx((0.005 / math.sqrt(2)) / c, rel=1e-6)
+
+
+def test_free_vibration_conserves_energy(comm):
+    sm, V, u, mat, L, U = make(comm)
+    stretch(u, 1e-3)
+    ex = ExplicitDynamics(u, L, U, areal_density_kg_per_m2=RHO,
+                          cell_stiffness=sheet.membrane_stiffness(mat), gravity_m_per_s2=(0, 0, 0))
+    E0 = ex.internal_energy()
+    assert E0 > 0
+    hist = ex.run(1.0, record_every=50, max_steps=600)
+    tot = np.array([r.internal + r.kinetic for r in hist])
+    assert max(r.kinetic for r in hist) > 0.3 * E0          # it does vibrate
+    # the discrete energy U + ½·m·v^{n−½}·v^{n+½} is conserved; at the start it is
+    # U0 − ⅛·Δt²·Σ m|a0|² (the half-step start), a few % below U0 at Δt near the limit
+    assert 0.8 * E0 < tot[0] < E0
+    assert np.abs(tot - tot[0]).max() < 1e-3 * E0
+    assert abs(hist[-1].balance) < 1e-3 * E0
+
+
+def test_twice_the_estimated_step_is_detected(comm):
+    sm, V, u, mat, L, U = make(comm)
+    stretch(u, 1e-3)
+    ex = ExplicitDynamics(u, L, U, areal_density_kg_per_m2=RHO, dt_factor=2.0,
+                          cell_stiffness=sheet.membrane_stiffness(mat), gravity_m_per_s2=(0, 0, 0),
+                          reference_speed_m_per_s=0.1)
+    with pytest.raises(ExplicitInstability, match=r"dt = .* stable estimate = ") as err:
+        ex.run(1.0, max_steps=2000)
+    assert err.value.step < 2000
+    assert err.value.dt == pytest.approx(2.0 * err.value.dt_estimate)
+
+
+def test_sheet_comes_to_rest_on_a_plane(comm):
+    """Gravity, damping, penalty contact: the contact force carries the weight, the energy
+    balance closes, the penetration of the offset surface is m·g/k per node."""
+    sm, V, u, mat, L, U = make(comm, height=0.0013)
+    plate = T.RigidTool("plate", T.HalfSpace((0, 0, 0), (0, 0, 1)), friction=0.2)
+    ex = ExplicitDynamics(u, L, U, areal_density_kg_per_m2=RHO, mass_scaling=100.0,
+                          cell_stiffness=sheet.membrane_stiffness(mat), damping_per_s=400.0,
+                          tools=[ToolContact(plate, 0.29e-3)], reference_speed_m_per_s=0.1,
+                          penalty_factor=1e-4)
+    hist = ex.run(0.1, record_every=500)
+    end = hist[-1]
+    W = ex.total_mass * 9.81
+    assert end.tool_force["plate"][2] == pytest.approx(-W, rel=1e-3)   # the sheet pushes down
+    assert end.kinetic < 1e-6 * end.gravity_work
+    dissipated = end.damping + end.friction
+    assert end.gravity_work > 0 and abs(end.balance) < 0.02 * end.gravity_work
+    assert dissipated > 0.5 * end.gravity_work
+    k_over_m = comm.allreduce(float((ex.k_pen / ex.m).max()) if ex.m.size else 0.0, op=MPI.MAX)
+    assert end.min_gap["plate"] == pytest.approx(-9.81 / k_over_m, rel=1e-2)
+
+
+def _cylinder(u, kappa, axis):
+    """Map the flat sheet onto a cylinder of curvature κ bending the ``axis`` coordinate."""
+    x = u.function_space.tabulate_dof_coordinates()
+    a = u.x.array.reshape(-1, 3)
+    s = x[:, axis]
+    a[:, axis] = np.sin(kappa * s) / kappa - s
+    a[:, 2] = (1 - np.cos(kappa * s)) / kappa
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+def test_bending_energy_of_a_cylinder_about_a_yarn_axis(comm, axis):
+    B, kappa, side = 2e-4, 5.0, 0.08
+    sm, V, u, mat, L, U = make(comm, n=16, side=side, bending=B)
+    _cylinder(u, kappa, axis)
+    Eb = compat.form(sheet.bending_energy(u, B))
+    E = comm.allreduce(dolfinx.fem.assemble_scalar(Eb), op=MPI.SUM)
+    # hinges at the grid lines across the bending: 16 columns → 15 interior lines; the
+    # closed form over the strip between the first and last centroid lines
+    a = side / 2 / 16
+    exact = 0.5 * B * kappa ** 2 * (side / 2) * (15 * a)
+    assert E == pytest.approx(exact, rel=2e-3)
+
+
+def test_distributed_equals_serial(comm):
+    """The same short drop on a plane on the distributed mesh and on a serial copy per rank."""
+    out = []
+    for c in (comm, MPI.COMM_SELF):
+        sm, V, u, mat, L, U = make(c, n=6, height=0.0005)
+        stretch(u, 5e-4)
+        plate = T.RigidTool("plate", T.HalfSpace((0, 0, 0), (0, 0, 1)), friction=0.2)
+        ex = ExplicitDynamics(u, L, U, areal_density_kg_per_m2=RHO, mass_scaling=10.0,
+                              cell_stiffness=sheet.membrane_stiffness(mat), damping_per_s=10.0,
+                              tools=[ToolContact(plate, 0.29e-3)], reference_speed_m_per_s=0.1)
+        h = ex.run(1.0, max_steps=400)[-1]
+        out.append([h.internal, h.kinetic, h.tool_work, h.friction, h.tool_force["plate"][2], h.t])
+    assert np.allclose(out[0], out[1], rtol=1e-8, atol=1e-14)
+
+
+def test_bad_input(comm):
+    sm, V, u, mat, L, U = make(comm)
+    with pytest.raises(ValueError, match="areal_density_kg_per_m2"):
+        ExplicitDynamics(u, L, U, areal_density_kg_per_m2=0.0, cell_stiffness=lambda: 1.0)
+    with pytest.raises(ValueError, match="mass_scaling"):
+        ExplicitDynamics(u, L, U, areal_density_kg_per_m2=1.0, mass_scaling=0.5,
+                         cell_stiffness=lambda: 1.0)
