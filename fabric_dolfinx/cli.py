@@ -93,12 +93,19 @@ def run_scene(mod, args) -> int:
     log = post.Progress(comm, quiet=args.quiet)
     log(f"scene {mod.NAME} -> {out} on {comm.size} rank(s)")
     t0 = time.perf_counter()
+    from .solvers import SolverFailure
     try:
         res = mod.run(args, out, log)
     except ValueError as e:
         if comm.rank == 0:
             print(f"fabric-dolfinx run {mod.NAME}: {e}", file=sys.stderr)
         return 2
+    except SolverFailure as e:
+        if comm.rank == 0:
+            print(f"fabric-dolfinx run {mod.NAME}: the solver gave up (SolverFailure): {e}\n"
+                  f"  last converged load t = {e.last_good_t:.6g}; what was written is in {out}",
+                  file=sys.stderr)
+        return 3
     res = {"scene": mod.NAME, **res, **post.metadata(comm),
            "total_wall_time_s": time.perf_counter() - t0}
     post.write_json(out / "results.json", res, comm)

@@ -57,3 +57,6 @@ def add_arguments(parser):
 
 def run(args, out, log):
     return run_scene(GEOMETRY, args, out, log)
+
+
+from .shear_common import STUDY, study_metrics as metrics  # noqa: E402,F401  (speed/accuracy study)

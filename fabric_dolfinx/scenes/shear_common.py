@@ -843,3 +843,31 @@ def plot_all(geometry, runs, out) -> list:
     fig.savefig(Path(out) / files[-1], dpi=110)
     plt.close(fig)
     return files
+
+
+# ------------------------------------------------------------------- speed/accuracy study
+#: error = |FE centre yarn angle − closed-form trellis angle of the applied load| [deg]
+STUDY = {
+    "goal": 0.5,
+    "error": "|centre yarn angle − closed-form trellis angle at the final load| [deg]",
+    "quick": [{"no_compare": True, "steps": 10},
+              {"no_compare": True, "law": "orthotropic", "max_cutbacks": 3}],
+    "full": ([{"no_compare": True, "n": n, "cell": c, "form": f, "steps": s}
+              for n in (5, 10, 20, 40) for c in ("quadrilateral", "triangle")
+              for f in ("total", "incremental", "single-frame") for s in (5, 10, 40)]
+             + [{"no_compare": True, "quadrature_degree": 1},
+                {"no_compare": True, "form": "incremental", "increment": "linear", "steps": 10},
+                {"no_compare": True, "law": "orthotropic", "max_cutbacks": 3},
+                {"no_compare": True, "control": "displacement"}]),
+}
+
+
+def study_metrics(res: dict):
+    """(error [deg], status) of one shear run for the study."""
+    run = res["runs"][0]
+    if res.get("failure") or not run["steps"]:
+        return None, "diverged"
+    last = run["steps"][-1]
+    if last.get("centre_yarn_angle_deg") is None:
+        return None, "error"
+    return abs(last["centre_yarn_angle_deg"] - last["trellis_angle_deg"]), "ok"
