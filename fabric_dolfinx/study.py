@@ -182,3 +182,25 @@ def charts(csv_path: Path, out_dir: Path) -> list:
         plt.close(fig)
         files.append(p)
     return files
+
+
+def summary_markdown(csv_path: Path) -> str:
+    """Per scene: runs, failures by kind, and the cheapest configuration meeting the goal."""
+    rows = read_csv(csv_path)
+    lines = ["| scene | runs | failures (kind: count) | cheapest run meeting the goal | its error | its wall time |",
+             "|---|---|---|---|---|---|"]
+    for scene in sorted({r["scene"] for r in rows}):
+        rs = [r for r in rows if r["scene"] == scene]
+        fails = {}
+        for r in rs:
+            if r["status"] != "ok":
+                fails[r["status"]] = fails.get(r["status"], 0) + 1
+        good = [r for r in rs if r["status"] == "ok" and r["error"] not in ("", None)]
+        best = min(good, key=lambda r: float(r["wall_time_s"])) if good else None
+        f = ", ".join(f"{k}: {v}" for k, v in sorted(fails.items())) or "none"
+        if best:
+            lines.append(f"| {scene} | {len(rs)} | {f} | `{best['options']}` | "
+                         f"{float(best['error']):.3g} (goal {best['goal']}) | {float(best['wall_time_s']):.1f} s |")
+        else:
+            lines.append(f"| {scene} | {len(rs)} | {f} | none | | |")
+    return "\n".join(lines)

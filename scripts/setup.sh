@@ -12,7 +12,7 @@
 set -euo pipefail
 
 # ---- settings ------------------------------------------------------------------------------------
-HEADLINE_SCENE="uniaxial-stretch"      # scene run by `setup.sh demo`
+HEADLINE_SCENE="bias-extension"      # scene run by `setup.sh demo`
 DEMO_OUT="results/demo"                # its output folder (relative to the repository)
 NPROCS=2                               # MPI ranks for the demo and the parallel test run
 TEST_TIMEOUT="${FDX_TEST_TIMEOUT:-1500}"   # s, per pytest run (a hung MPI run must not block CI)
@@ -160,6 +160,7 @@ setup_all() {
   make_venv
   install_package
   print_versions
+  say "set-up checked/done in ${SECONDS} s"
 }
 
 # ---- commands ------------------------------------------------------------------------------------
@@ -191,13 +192,15 @@ run_tests() {
   [[ -t 1 ]] && color=yes
 
   say "tests (serial): $PY -m pytest tests"
+  local t0=$SECONDS
   timeout -k 30 "$TEST_TIMEOUT" "$PY" -m pytest tests || rc_serial=$?
-  say "tests (serial): $(pytest_status "$rc_serial")"
+  say "tests (serial): $(pytest_status "$rc_serial") ($((SECONDS - t0)) s)"
 
   # On $NPROCS ranks: rank 0 prints (-q), the other ranks write to $LOGDIR/mpi-rankN.log.
   # Each rank records its own exit code, so a failure on any rank fails the run.
   rm -f "$LOGDIR"/mpi-rank*.log "$LOGDIR"/mpi-rank*.rc
   say "tests ($NPROCS MPI ranks): mpirun -n $NPROCS $PY -m pytest tests -q  (ranks > 0 log to $LOGDIR/)"
+  t0=$SECONDS
   # shellcheck disable=SC2016
   timeout -k 30 "$TEST_TIMEOUT" mpirun -n "$NPROCS" bash -c '
     r="${OMPI_COMM_WORLD_RANK:-${PMIX_RANK:-0}}"; log="$1"; shift
@@ -209,7 +212,7 @@ run_tests() {
     local f="$LOGDIR/mpi-rank$r.rc" c
     c="$(cat "$f" 2>/dev/null || echo missing)"
     if [[ "$c" != 0 ]]; then
-      [[ "$c" == missing ]] && say "tests ($NPROCS MPI ranks): rank $r left no exit code" \
+      [[ "$c" == missing ]] && say "tests ($NPROCS MPI ranks): rank $r left no exit code (ended by mpirun or the timeout)" \
                             || say "tests ($NPROCS MPI ranks): rank $r: $(pytest_status "$c")"
       ((rc_mpi != 0)) || rc_mpi=1
       if ((r > 0)) && [[ -s "$LOGDIR/mpi-rank$r.log" ]]; then
@@ -217,14 +220,14 @@ run_tests() {
       fi
     fi
   done
-  say "tests ($NPROCS MPI ranks): $(pytest_status "$rc_mpi")"
+  say "tests ($NPROCS MPI ranks): $(pytest_status "$rc_mpi") ($((SECONDS - t0)) s)"
 
   print_versions
   if ((rc_serial != 0 || rc_mpi != 0)); then
-    say "RESULT: FAIL (serial: $(pytest_status "$rc_serial"); $NPROCS ranks: $(pytest_status "$rc_mpi"))"
+    say "RESULT: FAIL (serial: $(pytest_status "$rc_serial"); $NPROCS ranks: $(pytest_status "$rc_mpi"); ${SECONDS} s in all)"
     exit 1
   fi
-  say "RESULT: PASS (serial and $NPROCS MPI ranks)"
+  say "RESULT: PASS (serial and $NPROCS MPI ranks; ${SECONDS} s in all)"
 }
 
 case "${1:-}" in
