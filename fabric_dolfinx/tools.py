@@ -151,52 +151,52 @@ class Cylinder(Shape):
         return d, n
 
 
-class Union(Shape):
+class _Combination(Shape):
+    """Solid union (pick the smallest distance) or intersection (the largest) of shapes."""
+    _name = "combination"
+
+    def __init__(self, *shapes):
+        if len(shapes) < 2:
+            raise ValueError(f"{self._name} needs at least two shapes")
+        self.shapes = shapes
+
+    @staticmethod
+    def _better(d_new, d):
+        raise NotImplementedError
+
+    def distance(self, p):
+        d, n = self.shapes[0].distance(p)
+        for s in self.shapes[1:]:
+            d2, n2 = s.distance(p)
+            take = self._better(d2, d)
+            d = np.where(take, d2, d)
+            n = np.where(take[:, None], n2, n)
+        return d, n
+
+    def sdf(self, p):
+        d = self.shapes[0].sdf(p)
+        for s in self.shapes[1:]:
+            d2 = s.sdf(p)
+            d = np.where(self._better(d2, d), d2, d)
+        return d
+
+
+class Union(_Combination):
     """Solid union: d = min of the members' distances, normal of the nearest member."""
+    _name = "Union"
 
-    def __init__(self, *shapes):
-        if len(shapes) < 2:
-            raise ValueError("Union needs at least two shapes")
-        self.shapes = shapes
-
-    def distance(self, p):
-        d, n = self.shapes[0].distance(p)
-        for s in self.shapes[1:]:
-            d2, n2 = s.distance(p)
-            take = d2 < d
-            d = np.where(take, d2, d)
-            n = np.where(take[:, None], n2, n)
-        return d, n
-
-    def sdf(self, p):
-        d = self.shapes[0].sdf(p)
-        for s in self.shapes[1:]:
-            d = np.minimum(d, s.sdf(p))
-        return d
+    @staticmethod
+    def _better(d_new, d):
+        return d_new < d
 
 
-class Intersection(Shape):
+class Intersection(_Combination):
     """Solid intersection: d = max of the members' distances, normal of the farthest member."""
+    _name = "Intersection"
 
-    def __init__(self, *shapes):
-        if len(shapes) < 2:
-            raise ValueError("Intersection needs at least two shapes")
-        self.shapes = shapes
-
-    def distance(self, p):
-        d, n = self.shapes[0].distance(p)
-        for s in self.shapes[1:]:
-            d2, n2 = s.distance(p)
-            take = d2 > d
-            d = np.where(take, d2, d)
-            n = np.where(take[:, None], n2, n)
-        return d, n
-
-    def sdf(self, p):
-        d = self.shapes[0].sdf(p)
-        for s in self.shapes[1:]:
-            d = np.maximum(d, s.sdf(p))
-        return d
+    @staticmethod
+    def _better(d_new, d):
+        return d_new > d
 
 
 # ------------------------------------------------------------------------------------ motion
