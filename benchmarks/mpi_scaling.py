@@ -1,0 +1,60 @@
+"""Parallel speed-up of an implicit solve with the fabric law (1 vs N ranks, same answer).
+
+A 0.2 m square sheet of n×n Q1 cells, Table 1 fabric with slightly non-orthogonal yarns, left
+edge clamped, right edge moved by (2 mm, 4 mm); one Newton solve (MUMPS). Prints the cells,
+the wall time of set-up, of the solve and of one residual+Jacobian assembly, and the stored
+energy (which must agree between rank counts). Run it on 1 and on 2 ranks:
+
+    python benchmarks/mpi_scaling.py --n 320 && mpirun -n 2 python benchmarks/mpi_scaling.py --n 320
+"""
+import argparse
+import time
+
+import numpy as np
+import ufl
+import dolfinx
+from mpi4py import MPI
+
+from fabric_dolfinx import compat, params
+from fabric_dolfinx.material import FabricMaterial
+from fabric_dolfinx.solvers import SNESProblem
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=320, help="cells per side (320: 102400 cells)")
+    ap.add_argument("--form", default="total", choices=["total", "incremental"])
+    a = ap.parse_args()
+    comm = MPI.COMM_WORLD
+    t0 = time.perf_counter()
+    mesh = dolfinx.mesh.create_rectangle(comm, [np.zeros(2), np.array([0.2, 0.2])], [a.n, a.n],
+                                         dolfinx.mesh.CellType.quadrilateral)
+    V = compat.functionspace(mesh, "Lagrange", 1, (2,))
+    u = dolfinx.fem.Function(V)
+    p = params.table1_shear(warp0_m=(0.0064, 0.0), weft0_m=(0.001, 0.0064))
+    mat = FabricMaterial(mesh, p, u, form=a.form)
+    R = mat.internal_work(ufl.TestFunction(V))
+    left = dolfinx.fem.locate_dofs_geometrical(V, lambda x: np.isclose(x[0], 0.0))
+    right = dolfinx.fem.locate_dofs_geometrical(V, lambda x: np.isclose(x[0], 0.2))
+    g0, g1 = dolfinx.fem.Function(V), dolfinx.fem.Function(V)
+    g1.interpolate(lambda x: np.vstack([np.full(x.shape[1], 2e-3), np.full(x.shape[1], 4e-3)]))
+    bcs = [dolfinx.fem.dirichletbc(g0, left), dolfinx.fem.dirichletbc(g1, right)]
+    pb = SNESProblem(R, u, bcs, mat.tangent(R), force_scale_N=p.warp_rigidity_N)
+    comm.barrier()
+    t_setup = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    res = pb.solve()
+    comm.barrier()
+    t_solve = time.perf_counter() - t1
+    mat.commit()
+    W = comm.allreduce(dolfinx.fem.assemble_scalar(dolfinx.fem.form(mat.energy_density() * mat.dx)),
+                       op=MPI.SUM)
+    ncells = comm.allreduce(compat.num_owned_cells(mesh), op=MPI.SUM)
+    if comm.rank == 0:
+        print(f"ranks {comm.size}, {ncells} cells, form {a.form}: set-up {t_setup:.2f} s, "
+              f"solve {t_solve:.2f} s ({res.iterations} Newton its, {res.reason}), "
+              f"energy {W:.12e} J")
+
+
+if __name__ == "__main__":
+    main()
