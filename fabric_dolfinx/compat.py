@@ -137,15 +137,6 @@ def set_bc(b, bcs, x0=None, alpha: float = 1.0):
         dolfinx.fem.petsc.set_bc(b, bcs, x0, scale=alpha)
 
 
-def dirichletbc(value, dofs, V=None):
-    """fem.dirichletbc; ``value`` a Function (V None) or a numpy constant with its space V."""
-    if V is None:
-        return dolfinx.fem.dirichletbc(value, dofs)
-    return dolfinx.fem.dirichletbc(np.asarray(value, dtype=dolfinx.default_scalar_type
-                                              if hasattr(dolfinx, "default_scalar_type")
-                                              else np.float64), dofs, V)
-
-
 def scalar_type():
     return getattr(dolfinx, "default_scalar_type", None) or np.float64
 
@@ -227,9 +218,6 @@ def element_degree(V) -> int:
     return int(d() if callable(d) else d)
 
 
-def interpolate(f, fn):
-    """f.interpolate(fn) for a Python callable x (3, n) -> values (vs, n)."""
-    f.interpolate(fn)
 
 
 def create_mesh(comm, cells: np.ndarray, x: np.ndarray, cell: str, gdim: int, degree: int = 1):

@@ -12,7 +12,7 @@ from typing import Callable, Optional, Sequence, Union
 import numpy as np
 
 
-def _positive(name: str, value, allow_zero: bool = False) -> float:
+def check_positive(name: str, value, allow_zero: bool = False) -> float:
     """Finite number > 0 (or >= 0); ValueError naming ``name`` otherwise."""
     try:
         v = float(value)
@@ -65,12 +65,12 @@ class JammingLaw:
     transition_deg: float = 0.0
 
     def __post_init__(self):
-        _positive("JammingLaw.before_N", self.before_N)
-        _positive("JammingLaw.after_N", self.after_N)
+        check_positive("JammingLaw.before_N", self.before_N)
+        check_positive("JammingLaw.after_N", self.after_N)
         th = float(self.jamming_angle_deg)
         if not (math.isfinite(th) and 0.0 < th < 90.0):
             raise ValueError(f"JammingLaw.jamming_angle_deg must be in (0, 90) deg, got {self.jamming_angle_deg!r}")
-        _positive("JammingLaw.transition_deg", self.transition_deg, allow_zero=True)
+        check_positive("JammingLaw.transition_deg", self.transition_deg, allow_zero=True)
         if self.transition_deg >= th:
             raise ValueError(f"JammingLaw.transition_deg must be in [0, jamming_angle_deg={th}) deg, "
                              f"got {self.transition_deg!r}")
@@ -102,7 +102,7 @@ class UserShearYarn:
     def __post_init__(self):
         if not callable(self.force_N):
             raise ValueError("UserShearYarn.force_N must be callable force_N(eps) -> N")
-        _positive("UserShearYarn.rigidity_N", self.rigidity_N)
+        check_positive("UserShearYarn.rigidity_N", self.rigidity_N)
 
 
 ShearYarn = Union[float, JammingLaw, UserShearYarn]
@@ -143,16 +143,16 @@ class FabricParams:
     name: str = "custom"
 
     def __post_init__(self):
-        _positive("warp_rigidity_N (Ẽa)", self.warp_rigidity_N)
-        _positive("weft_rigidity_N (Ẽg)", self.weft_rigidity_N)
+        check_positive("warp_rigidity_N (Ẽa)", self.warp_rigidity_N)
+        check_positive("weft_rigidity_N (Ẽg)", self.weft_rigidity_N)
         if not isinstance(self.shear_yarn, (JammingLaw, UserShearYarn)):
-            _positive("shear_yarn (Ẽb) [N]", self.shear_yarn)
-        _positive("thickness_m (c)", self.thickness_m)
-        _positive("resin_modulus_Pa (E_M)", self.resin_modulus_Pa, allow_zero=True)
+            check_positive("shear_yarn (Ẽb) [N]", self.shear_yarn)
+        check_positive("thickness_m (c)", self.thickness_m)
+        check_positive("resin_modulus_Pa (E_M)", self.resin_modulus_Pa, allow_zero=True)
         if self.resin_form not in RESIN_FORMS:
             raise ValueError(f"resin_form must be one of {RESIN_FORMS}, got {self.resin_form!r}")
-        _positive("shear_regularisation_N_per_m", self.shear_regularisation_N_per_m, allow_zero=True)
-        _positive("areal_density_kg_per_m2", self.areal_density_kg_per_m2, allow_zero=True)
+        check_positive("shear_regularisation_N_per_m", self.shear_regularisation_N_per_m, allow_zero=True)
+        check_positive("areal_density_kg_per_m2", self.areal_density_kg_per_m2, allow_zero=True)
         a, b = check_yarn_vectors(self.warp0_m, self.weft0_m)
         if a.ndim != 1:
             raise ValueError(f"warp0_m must be a single vector of 2 or 3 components, got shape {a.shape}")
@@ -208,10 +208,10 @@ class OrthotropicParams:
     name: str = "orthotropic"
 
     def __post_init__(self):
-        _positive("E11_Pa", self.E11_Pa)
-        _positive("E22_Pa", self.E22_Pa)
-        _positive("G12_Pa", self.G12_Pa)
-        _positive("thickness_m", self.thickness_m)
+        check_positive("E11_Pa", self.E11_Pa)
+        check_positive("E22_Pa", self.E22_Pa)
+        check_positive("G12_Pa", self.G12_Pa)
+        check_positive("thickness_m", self.thickness_m)
         nu = float(self.nu12)
         lim = math.sqrt(self.E11_Pa / self.E22_Pa)
         if not (math.isfinite(nu) and abs(nu) < lim):

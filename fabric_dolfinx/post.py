@@ -34,9 +34,7 @@ class Projector:
         self.V = compat.functionspace(mesh, family, deg, shape)
         self.dx = dx if dx is not None else ufl.dx(domain=mesh)
         w = ufl.TestFunction(self.V)
-        ones = ufl.as_vector([1.0] * int(np.prod(shape))) if shape else 1.0
-        if shape:
-            ones = ufl.as_tensor(np.ones(shape).tolist())
+        ones = ufl.as_tensor(np.ones(shape).tolist()) if shape else 1.0
         m = dolfinx.fem.form(ufl.inner(ones, w) * ufl.dx(domain=mesh))
         self._lumped = dolfinx.fem.petsc.assemble_vector(m)
         self._lumped.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
@@ -90,24 +88,6 @@ def plt():
     matplotlib.use("Agg")
     import matplotlib.pyplot as pyplot
     return pyplot
-
-
-def gather_points(comm, x: np.ndarray, values: np.ndarray):
-    """Gather owned (x, values) rows from all ranks to rank 0 (None elsewhere)."""
-    xs = comm.gather(np.asarray(x), root=0)
-    vs = comm.gather(np.asarray(values), root=0)
-    if comm.rank != 0:
-        return None, None
-    return np.concatenate(xs), np.concatenate(vs)
-
-
-def owned_dof_coordinates(f):
-    """Coordinates (n_owned, 3) and values (n_owned, bs) of the owned dofs of a P1/DG0 Function."""
-    V = f.function_space
-    n = V.dofmap.index_map.size_local
-    bs = V.dofmap.index_map_bs
-    x = V.tabulate_dof_coordinates()[:n]
-    return x, f.x.array.reshape(-1, bs)[:n]
 
 
 class Progress:

@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from .params import check_positive
 
 
 def _vec3(name, v):
@@ -23,14 +24,6 @@ def _vec3(name, v):
     return a
 
 
-def _pos(name, v, allow_zero=False):
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number {'>= 0' if allow_zero else '> 0'}, got {v!r}") from None
-    if not math.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
-        raise ValueError(f"{name} must be a finite number {'>= 0' if allow_zero else '> 0'}, got {v!r}")
-    return x
 
 
 # ------------------------------------------------------------------------------------ shapes
@@ -56,7 +49,7 @@ class Sphere(Shape):
     the ball (a spherical cavity)."""
 
     def __init__(self, radius, centre=(0.0, 0.0, 0.0), inverted=False):
-        self.radius = _pos("radius", radius)
+        self.radius = check_positive("radius", radius)
         self.centre = _vec3("centre", centre)
         self.inverted = bool(inverted)
 
@@ -126,7 +119,7 @@ class Cylinder(Shape):
     (x, y, z of its mid-height), height ``height`` (exact signed distance)."""
 
     def __init__(self, radius, height, centre=(0.0, 0.0, 0.0)):
-        self.radius, self.height = _pos("radius", radius), _pos("height", height)
+        self.radius, self.height = check_positive("radius", radius), check_positive("height", height)
         self.centre = _vec3("centre", centre)
 
     def distance(self, p):
@@ -220,9 +213,9 @@ class SmoothStroke:
     ends at rest at ``duration_s`` = stroke/speed + ramp."""
 
     def __init__(self, stroke_m, speed_m_per_s, ramp_s, direction=(0.0, 0.0, -1.0)):
-        self.stroke = _pos("stroke_m", stroke_m, allow_zero=True)
-        self.speed = _pos("speed_m_per_s", speed_m_per_s)
-        self.ramp = _pos("ramp_s", ramp_s, allow_zero=True)
+        self.stroke = check_positive("stroke_m", stroke_m, allow_zero=True)
+        self.speed = check_positive("speed_m_per_s", speed_m_per_s)
+        self.ramp = check_positive("ramp_s", ramp_s, allow_zero=True)
         if self.speed * self.ramp > self.stroke:
             raise ValueError(f"ramp_s must be <= stroke_m/speed_m_per_s = {self.stroke / self.speed} s, "
                              f"got {ramp_s}")
@@ -286,7 +279,7 @@ class RigidTool:
             raise ValueError("shape must provide distance(points) -> (d, n)")
         self.name = str(name)
         self.shape = shape
-        self.friction = _pos("friction", friction, allow_zero=True)
+        self.friction = check_positive("friction", friction, allow_zero=True)
         self.motion = motion if motion is not None else Fixed()
         self.initial_offset = _vec3("initial_offset", initial_offset)
 
@@ -341,10 +334,10 @@ def dome_on_base(radius_m=0.097, base_radius_m=None):
 
     base_radius_m None: the base is the half-space z ≤ 0 (cheapest; the paper's base reaches
     260 mm, beyond the blank's 226 mm corner); a number: a 50 mm thick disc of that radius."""
-    R = _pos("radius_m", radius_m)
+    R = check_positive("radius_m", radius_m)
     if base_radius_m is None:
         return Union(Sphere(R), HalfSpace((0.0, 0.0, 0.0), (0.0, 0.0, 1.0)))
-    Rb = _pos("base_radius_m", base_radius_m)
+    Rb = check_positive("base_radius_m", base_radius_m)
     if Rb <= R:
         raise ValueError(f"base_radius_m must exceed radius_m = {R}, got {base_radius_m}")
     return Union(Sphere(R), Cylinder(Rb, 0.05, centre=(0.0, 0.0, -0.025)))
@@ -353,8 +346,8 @@ def dome_on_base(radius_m=0.097, base_radius_m=None):
 def cavity_block(radius_m=0.100, gap_m=0.003):
     """Upper mould in its closed position: the half-space above its flat face z = ``gap_m`` minus
     a hemispherical cavity of ``radius_m`` about the origin (the dome's centre)."""
-    Rc = _pos("radius_m", radius_m)
-    gap = _pos("gap_m", gap_m, allow_zero=True)
+    Rc = check_positive("radius_m", radius_m)
+    gap = check_positive("gap_m", gap_m, allow_zero=True)
     if gap >= Rc:
         raise ValueError(f"gap_m must be below radius_m = {Rc}, got {gap_m}")
     return Intersection(HalfSpace((0.0, 0.0, gap), (0.0, 0.0, -1.0)), Sphere(Rc, inverted=True))

@@ -52,8 +52,3 @@ class ReactionForce:
 
     def __call__(self) -> float:
         return self.comm.allreduce(dolfinx.fem.assemble_scalar(self.form), op=MPI.SUM)
-
-
-def area(mesh) -> float:
-    return mesh.comm.allreduce(dolfinx.fem.assemble_scalar(
-        dolfinx.fem.form(1.0 * ufl.dx(domain=mesh))), op=MPI.SUM)

@@ -33,6 +33,7 @@ import dolfinx
 from mpi4py import MPI
 
 from .. import compat
+from ..params import check_positive
 
 
 class ExplicitInstability(RuntimeError):
@@ -84,14 +85,6 @@ class EnergyRecord:
         return d
 
 
-def _positive(name, v, allow_zero=False):
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {v!r}") from None
-    if not math.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
-        raise ValueError(f"{name} must be {'>= 0' if allow_zero else '> 0'} and finite, got {v!r}")
-    return x
 
 
 class ExplicitDynamics:
@@ -124,15 +117,15 @@ class ExplicitDynamics:
             raise ValueError("u must be a vector Function with gdim components on a 2D/surface mesh")
         if compat.element_degree(V) != 1:
             raise ValueError("ExplicitDynamics needs a P1 (degree 1) space: lumped mass, node contact")
-        self.rho = _positive("areal_density_kg_per_m2", areal_density_kg_per_m2)
-        self.mass_scaling = _positive("mass_scaling", mass_scaling)
+        self.rho = check_positive("areal_density_kg_per_m2", areal_density_kg_per_m2)
+        self.mass_scaling = check_positive("mass_scaling", mass_scaling)
         if self.mass_scaling < 1.0:
             raise ValueError(f"mass_scaling must be >= 1, got {mass_scaling}")
-        self.penalty_factor = _positive("penalty_factor", penalty_factor)
-        self.eps_v = _positive("slip_velocity_m_per_s", slip_velocity_m_per_s)
-        self.damping = _positive("damping_per_s", damping_per_s, allow_zero=True)
-        self.dt_factor = _positive("dt_factor", dt_factor)
-        self.v_ref = _positive("reference_speed_m_per_s", reference_speed_m_per_s)
+        self.penalty_factor = check_positive("penalty_factor", penalty_factor)
+        self.eps_v = check_positive("slip_velocity_m_per_s", slip_velocity_m_per_s)
+        self.damping = check_positive("damping_per_s", damping_per_s, allow_zero=True)
+        self.dt_factor = check_positive("dt_factor", dt_factor)
+        self.v_ref = check_positive("reference_speed_m_per_s", reference_speed_m_per_s)
         self.dt_update_every = max(1, int(dt_update_every))
         self.check_every = max(1, int(check_every))
         g = np.asarray(gravity_m_per_s2, dtype=float).reshape(-1)
