@@ -349,6 +349,27 @@ def test_two_ranks_equal_one_rank(comm, kind):
     assert par.steps[-1]["load_N_per_m"] == pytest.approx(ser.steps[-1]["load_N_per_m"], rel=1e-12)
 
 
+@pytest.mark.parametrize("cell", ["quadrilateral", "triangle"])
+@pytest.mark.parametrize("kind", ["simple", "pure"])
+def test_surface_embedding_equals_plane(kind, cell):
+    """The sheet as a surface in 3D (gdim 3, u_z held): the closed-form trellis load at the
+    checkpoints, and the same nodal displacements as the 2D mesh (5×5 cells, 1 and 2 ranks)."""
+    kw = dict(n=5, cell=cell, rtol_abs=1e-12, **FORCE)
+    surf = shear_run(kind, embed="surface", **kw)
+    plane = shear_run(kind, **kw)
+    assert surf.mesh.geometry.dim == 3 and surf.V.num_sub_spaces == 3
+    for th, s in checkpoint_states(surf).items():
+        theta = s["centre_yarn_angle_deg"]
+        assert abs(theta - th) < 0.5
+        assert s["load_N_per_m"] == pytest.approx(reference_load(kind, theta), rel=0.01)
+    Xs, Us = surf.nodal()
+    Xp, Up = plane.nodal()
+    assert np.allclose(Xs, Xp, rtol=0.0, atol=1e-12)
+    assert np.abs(Us - Up).max() <= 1e-9 * np.abs(Up).max()
+    assert np.abs(surf.u.x.array.reshape(-1, 3)[:, 2]).max(initial=0.0) == 0.0
+    assert [s["iterations"] for s in surf.steps] == [s["iterations"] for s in plane.steps]
+
+
 # ------------------------------------------------------------------------- CLI and input checks
 def _args(**kw):
     """The argparse namespace of ``fabric-dolfinx run simple-shear|pure-shear`` with changes."""
@@ -402,6 +423,24 @@ def test_scene_outputs_p2(outdir):
             assert (out / f).stat().st_size > 0, f
 
 
+def test_scene_outputs_surface(outdir):
+    """pure shear as a surface in 3D: results say so, files are written, the orthotropic
+    comparison stays on the 2D mesh."""
+    out = Path(outdir) / "pure-surface"
+    res = run_scene(SCENES["pure"], _args(n=4, steps=3, angle_deg=75.0, checkpoints_deg=[80.0],
+                                          embed="surface"), out, lambda msg: None)
+    main, ortho = res["runs"]
+    assert main["gdim"] == 3 and main["config"]["embed"] == "surface"
+    assert "surface in 3D" in main["element"]
+    assert ortho["gdim"] == 2 and ortho["config"]["embed"] == "plane"
+    ur = main["steps"][-1]["corner_displacements_m"]["upper_right"]
+    assert len(ur) == 2 and ur[0] == pytest.approx(ur[1], abs=1e-12) and ur[0] > 0.0
+    MPI.COMM_WORLD.barrier()
+    for f in res["files"]:
+        if f != "results.json":
+            assert (out / f).stat().st_size > 0, f
+
+
 def test_registered_in_cli():
     reg = registry()
     assert reg["simple-shear"] is simple_shear and reg["pure-shear"] is pure_shear
@@ -417,6 +456,7 @@ def test_registered_in_cli():
     (dict(checkpoints_deg=(50.0,)), "checkpoints_deg"), (dict(thickness_m=0.0), "thickness_m"),
     (dict(resin_modulus_Pa=-1.0), "resin_modulus_Pa"), (dict(ramp="cubic"), "ramp"),
     (dict(law="orthotropic", form="incremental"), "form"),
+    (dict(embed="volume"), "embed"), (dict(law="orthotropic", embed="surface"), "embed"),
     (dict(control="displacement", snes_options=(("snes_linesearch_type", "bt"),)),
      "snes_linesearch_type")])
 def test_bad_input(comm, kw, name):

@@ -41,10 +41,12 @@ from petsc4py import PETSc
 from .. import compat, law, meshing, params as P, post
 from ..material import FORMS, FabricMaterial, OrthotropicMaterial
 from ..solvers import SNESProblem, SolverFailure, solve_load_path
+from .common import fix_component
 
 LAWS = ("non-orthogonal", "orthotropic")
 CONTROLS = ("force", "displacement")
 RAMPS = ("angle", "linear")
+EMBEDS = ("plane", "surface")
 ANGLE_RANGE_DEG = (20.0, 90.0)
 
 
@@ -109,6 +111,9 @@ class ShearConfig:
     load_N_per_m / displacement_m: override the final load (force control) / Δ (displacement).
     checkpoints_deg: trellis angles in (θ_end, 90) where a load step must end.
     side_m, n, cell: the square sheet (meshes/square_sheet.py); side 0.2 m is our choice.
+    embed: "plane" (a 2D mesh, gdim 2: the default — the scene is in-plane) or "surface" (the same
+        sheet as a surface mesh in 3D, gdim 3, the law's surface form, u_z held at 0: for the
+        study's 2D vs surface-in-3D comparison; non-orthogonal law only).
     thickness_m: composite thickness c (params.TABLE1_THICKNESS_M, our documented choice).
     resin_modulus_Pa: E_M (Table 1: 1e3 Pa); shear_regularisation_N_per_m: G_reg of the law.
     steps: initial number of load steps (dt0 = 1/steps); fixed_steps: never grow the step.
@@ -126,6 +131,7 @@ class ShearConfig:
     side_m: float = 0.2
     n: int = 10
     cell: str = "quadrilateral"
+    embed: str = "plane"
     thickness_m: float = P.TABLE1_THICKNESS_M
     resin_modulus_Pa: float = 1.0e3
     shear_regularisation_N_per_m: float = 0.0
@@ -164,6 +170,10 @@ class ShearConfig:
         choice("increment", self.increment, law.INCREMENTS)
         choice("control", self.control, CONTROLS)
         choice("ramp", self.ramp, RAMPS)
+        choice("embed", self.embed, EMBEDS)
+        if self.embed == "surface" and self.law != "non-orthogonal":
+            raise ValueError("embed='surface' is for law='non-orthogonal' (the orthotropic "
+                             "reference is a 2D material); use embed='plane'")
         number("angle_deg", self.angle_deg, *ANGLE_RANGE_DEG)
         meshing.load_module("square_sheet").validate(side_m=self.side_m, n=self.n, cell=self.cell)
         number("thickness_m", self.thickness_m, 0.0, math.inf)
@@ -273,12 +283,15 @@ class ShearRun:
         self.delta_end = (cfg.displacement_m if cfg.displacement_m is not None
                           else L * math.sin(math.radians((90.0 - self.theta_end) / m)))
 
-        sm = self.sheet = meshing.square_sheet(comm, side_m=L, n=cfg.n, cell=cfg.cell)
+        surface = cfg.embed == "surface"
+        sm = self.sheet = meshing.square_sheet(comm, side_m=L, n=cfg.n, cell=cfg.cell,
+                                               gdim=3 if surface else None)
         mesh = self.mesh = sm.mesh
+        gd = self.gdim = mesh.geometry.dim
         if geometry.rotation_deg:
             x = mesh.geometry.x
             x[:, :2] = x[:, :2] @ self.Q.T
-        V = self.V = compat.functionspace(mesh, "Lagrange", cfg.degree, (2,))
+        V = self.V = compat.functionspace(mesh, "Lagrange", cfg.degree, (gd,))
         u = self.u = dolfinx.fem.Function(V, name="displacement_m")
         v = ufl.TestFunction(V)
 
@@ -297,12 +310,18 @@ class ShearRun:
         self._fields()
 
         ds = ufl.Measure("ds", domain=mesh, subdomain_data=sm.facet_tags)
-        pattern = sum(ufl.dot(ufl.as_vector((self.Q @ np.asarray(d, float)).tolist()), v)
+        pattern = sum(ufl.dot(ufl.as_vector((self.Q @ np.asarray(d, float)).tolist()
+                                            + [0.0] * (gd - 2)), v)
                       * ds(sm.tags[e]) for e, d in geometry.tractions.items())
         self.p = dolfinx.fem.Constant(mesh, compat.scalar_type()(0.0))
         self.residual = self.mat.internal_work(v) - self.p * pattern
         self._constraint_dofs = None            # dofs of a rigid-rotation constraint, if any
         self.bcs = geometry.supports(self)
+        if surface:                  # a membrane has no stiffness out of its plane: hold u_z
+            Vz, _ = V.sub(2).collapse()
+            z_dofs = dolfinx.fem.locate_dofs_geometrical(
+                (V.sub(2), Vz), lambda x: np.full(x.shape[1], True))[0]
+            self.bcs.append(fix_component(V, z_dofs, 2)[0])
 
         opts = {"snes_divergence_tolerance": compat.snes_divergence_test_off()}
         if cfg.control == "displacement":
@@ -404,7 +423,7 @@ class ShearRun:
         self._centre_cells = np.all(np.abs(mid - 0.5 * self.L) < 0.75 * h, axis=1)
         # projections for XDMF and plots
         self.dg0s = post.Projector(mesh, "DG0", dx=mat.dx)
-        self.dg0v = post.Projector(mesh, "DG0", (2,), dx=mat.dx)
+        self.dg0v = post.Projector(mesh, "DG0", (self.gdim,), dx=mat.dx)
         self.dg0n = post.Projector(mesh, "DG0", (len(self.strain_names),), dx=mat.dx)
         self._proj = {"dir1": (self.dg0v, d1 / law.norm(d1)), "dir2": (self.dg0v, d2 / law.norm(d2)),
                       "strains": (self.dg0n, strains), "angle": (self.dg0s, angle)}
@@ -418,7 +437,8 @@ class ShearRun:
         self._out_fields = {k: dolfinx.fem.Function(pr.V, name=names[k])
                             for k, (pr, _) in self._proj.items()}
         # output and plots on the vertices (P1): u itself for P1, its interpolation for P2
-        self.V1 = self.V if self.cfg.degree == 1 else compat.functionspace(mesh, "Lagrange", 1, (2,))
+        self.V1 = (self.V if self.cfg.degree == 1
+                   else compat.functionspace(mesh, "Lagrange", 1, (self.gdim,)))
         self._u1 = self.u if self.cfg.degree == 1 else dolfinx.fem.Function(self.V1)
         self._u_out = dolfinx.fem.Function(self.V1, name="displacement_m")
 
@@ -428,14 +448,16 @@ class ShearRun:
         return self.mat.qmap.values(f)
 
     def _to_paper(self, vec_values):
-        """Rows of computational-frame vectors -> paper frame."""
-        return vec_values @ self.Q
+        """Rows of computational-frame vectors (2 or 3 components; z is not turned) -> paper frame."""
+        out = np.array(vec_values, dtype=float)
+        out[:, :2] = out[:, :2] @ self.Q
+        return out
 
     def nodal(self, boundary_only=False):
         """(X, u) of all nodes in the paper frame [m], gathered to every rank, sorted by X."""
         n = self.V.dofmap.index_map.size_local
         X = self.V.tabulate_dof_coordinates()[:n, :2] @ self.Q
-        U = self.u.x.array.reshape(-1, 2)[:n] @ self.Q
+        U = self.u.x.array.reshape(-1, self.gdim)[:n, :2] @ self.Q
         if boundary_only:
             tol = 1e-8 * self.L
             keep = np.any((np.abs(X) < tol) | (np.abs(X - self.L) < tol), axis=1)
@@ -515,12 +537,12 @@ class ShearRun:
             pr(expr, out=self._pf[k])
             src, dst = self._pf[k].x.array, self._out_fields[k].x.array
             if k in ("dir1", "dir2"):
-                dst[:] = self._to_paper(src.reshape(-1, 2)).ravel()
+                dst[:] = self._to_paper(src.reshape(-1, self.gdim)).ravel()
             else:
                 dst[:] = src
         if self._u1 is not self.u:
             self._u1.interpolate(self.u)
-        self._u_out.x.array[:] = self._to_paper(self._u1.x.array.reshape(-1, 2)).ravel()
+        self._u_out.x.array[:] = self._to_paper(self._u1.x.array.reshape(-1, self.gdim)).ravel()
 
     def _open_xdmf(self):
         if self.out is None:
@@ -551,12 +573,12 @@ class ShearRun:
             dofs = dofs[:, [0, 1, 3, 2]]                    # tensor-product order -> polygon
         n_all = V1.dofmap.index_map.size_local + V1.dofmap.index_map.num_ghosts
         X = V1.tabulate_dof_coordinates()[:n_all, :2] @ self.Q
-        U = self._u1.x.array.reshape(-1, 2)[:n_all] @ self.Q
+        U = self._u1.x.array.reshape(-1, self.gdim)[:n_all, :2] @ self.Q
         poly_ref, poly = X[dofs], (X + U)[dofs]
         cd = compat.cell_dofs(self.dg0s.V)[:ncell, 0]
         data = {"ref": poly_ref, "def": poly,
-                "dir1": self._out_fields["dir1"].x.array.reshape(-1, 2)[cd],
-                "dir2": self._out_fields["dir2"].x.array.reshape(-1, 2)[cd],
+                "dir1": self._out_fields["dir1"].x.array.reshape(-1, self.gdim)[cd, :2],
+                "dir2": self._out_fields["dir2"].x.array.reshape(-1, self.gdim)[cd, :2],
                 "strains": self._out_fields["strains"].x.array.reshape(-1, len(self.strain_names))[cd],
                 "angle": self._out_fields["angle"].x.array[cd]}
         parts = self.comm.gather(data, root=0)
@@ -636,7 +658,9 @@ class ShearRun:
         """JSON-ready record of the run."""
         par = self.params.as_dict()
         return {"label": self.label, "config": self.cfg.as_dict(), "params": par,
-                "element": f"P{self.cfg.degree}/Q{self.cfg.degree} vector Lagrange on {self.cfg.cell}s",
+                "element": f"P{self.cfg.degree}/Q{self.cfg.degree} vector Lagrange on {self.cfg.cell}s"
+                           + (" (surface in 3D)" if self.cfg.embed == "surface" else ""),
+                "gdim": self.gdim,
                 "quadrature_degree": self.mat.qmap.degree,
                 "quadrature_points_per_cell": self.mat.qmap.num_points,
                 "trellis_angle_end_deg": self.theta_end, "load_end_N_per_m": self.p_end,
@@ -674,6 +698,10 @@ def add_common_arguments(p):
                         "the homogeneous trellis needs no more; the paper used 10)")
     p.add_argument("--cell", choices=["quadrilateral", "triangle"], default="quadrilateral")
     p.add_argument("--degree", type=int, default=1, help="Lagrange degree of u, 1 or 2 (default 1)")
+    p.add_argument("--embed", choices=EMBEDS, default="plane",
+                   help="plane: 2D mesh (gdim 2, the default: the scene is in-plane); surface: the "
+                        "same sheet as a surface mesh in 3D (gdim 3, the law's surface form, u_z "
+                        "held at 0; the orthotropic comparison stays 2D)")
     p.add_argument("--thickness-m", type=float, default=P.TABLE1_THICKNESS_M,
                    help="composite thickness c [m] (default params.TABLE1_THICKNESS_M)")
     p.add_argument("--resin-modulus-Pa", type=float, default=1.0e3, help="E_M [Pa] (Table 1: 1e3)")
@@ -698,7 +726,8 @@ def config_from_args(args) -> ShearConfig:
                        control=args.control, angle_deg=args.angle_deg,
                        load_N_per_m=args.load_N_per_m, displacement_m=args.displacement_m,
                        checkpoints_deg=tuple(c for c in args.checkpoints_deg if c > args.angle_deg),
-                       side_m=args.side_m, n=args.n, cell=args.cell, thickness_m=args.thickness_m,
+                       side_m=args.side_m, n=args.n, cell=args.cell, embed=args.embed,
+                       thickness_m=args.thickness_m,
                        resin_modulus_Pa=args.resin_modulus_Pa,
                        shear_regularisation_N_per_m=args.shear_regularisation_N_per_m,
                        steps=args.steps, fixed_steps=args.fixed_steps, ramp=args.ramp,
@@ -726,7 +755,7 @@ def run_scene(geometry: ShearGeometry, args, out, log) -> dict:
     if args.compare and cfg.law == "non-orthogonal":
         log(f"{geometry.name}: orthotropic reference, displacement-controlled to "
             f"Δ = {main.steps[-1]['conjugate_displacement_m']:.6g} m")
-        ocfg = cfg.replace(law="orthotropic", form="total", control="displacement",
+        ocfg = cfg.replace(law="orthotropic", form="total", control="displacement", embed="plane",
                            load_N_per_m=None,
                            displacement_m=main.steps[-1]["conjugate_displacement_m"],
                            checkpoints_deg=(), snes_options=())
@@ -871,7 +900,11 @@ STUDY = {
                 {"no_compare": True, "law": "orthotropic", "max_cutbacks": 3},
                 {"no_compare": True, "control": "displacement"}]
              + [{"no_compare": True, "n": n, "cell": c, "degree": 2}          # P2 / Q2
-                for n in (5, 10) for c in ("quadrilateral", "triangle")]),
+                for n in (5, 10) for c in ("quadrilateral", "triangle")]
+             + [{"no_compare": True, "n": n, "cell": c, "embed": "surface"}   # 2D vs surface in 3D
+                for n in (5, 10, 20) for c in ("quadrilateral", "triangle")]),
+    #: the scenes are in-plane: 2D is all they need (the surface form is shown for its cost)
+    "never_default": [{"embed": "surface"}],
 }
 
 
