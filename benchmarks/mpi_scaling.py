@@ -14,6 +14,7 @@ import numpy as np
 import ufl
 import dolfinx
 from mpi4py import MPI
+from petsc4py import PETSc
 
 from fabric_dolfinx import compat, params
 from fabric_dolfinx.material import FabricMaterial
@@ -29,6 +30,9 @@ from fabric_dolfinx.solvers import SNESProblem
 SOLVERS = {"mumps": {},
            "mumps-ptscotch": {"mat_mumps_icntl_28": 2, "mat_mumps_icntl_29": 1},
            "superlu_dist": {"pc_factor_mat_solver_type": "superlu_dist"},
+           "mumps-lagged": {"snes_lag_preconditioner": 100, "ksp_type": "gmres", "ksp_rtol": 1e-10,
+                            "ksp_max_it": 200},
+           "mumps-ldlt": {"pc_type": "cholesky", "mat_mumps_sym": 2},
            "cg-gamg": {"ksp_type": "cg", "pc_type": "gamg", "ksp_rtol": 1e-10, "ksp_max_it": 2000},
            "gmres-hypre": {"ksp_type": "gmres", "pc_type": "hypre", "pc_hypre_type": "boomeramg",
                            "ksp_rtol": 1e-10, "ksp_max_it": 2000}}
@@ -42,6 +46,7 @@ def main():
                     help="linear solver of each Newton step (default mumps: direct LU)")
     a = ap.parse_args()
     comm = MPI.COMM_WORLD
+    PETSc.Log.begin()                     # per-phase times of the solve (PETSc's log events)
     t0 = time.perf_counter()
     mesh = dolfinx.mesh.create_rectangle(comm, [np.zeros(2), np.array([0.2, 0.2])], [a.n, a.n],
                                          dolfinx.mesh.CellType.quadrilateral)
@@ -71,6 +76,15 @@ def main():
         print(f"ranks {comm.size}, {ncells} cells, form {a.form}, solver {a.solver}: set-up {t_setup:.2f} s, "
               f"solve {t_solve:.2f} s ({res.iterations} Newton its, {res.reason}), "
               f"energy {W:.12e} J")
+    phases = {"residual": "SNESFunctionEval", "jacobian": "SNESJacobianEval",
+              "symbolic factorisation": "MatLUFactorSym", "numeric factorisation": "MatLUFactorNum",
+              "Cholesky factorisation": "MatCholFctrNum", "triangular solves": "MatSolve",
+              "mat-vec": "MatMult"}
+    times = {k: comm.allreduce(PETSc.Log.Event(ev).getPerfInfo()["time"], op=MPI.MAX)
+             for k, ev in phases.items()}
+    if comm.rank == 0:
+        print("  phases (max over ranks): " + ", ".join(f"{k} {v:.2f} s" for k, v in times.items()
+                                                       if v > 0.0))
 
 
 if __name__ == "__main__":

@@ -59,6 +59,7 @@ def test_pin_jointed_reference():
     ({"jamming_angle_deg": 95.0}, "jamming_angle_deg"), ({"stops": (0.2, 0.1)}, "stops"),
     ({"stops": (0.3,), "elongation": 0.25}, "stops"), ({"predictor": 3}, "predictor"),
     ({"h_m": float("nan")}, "h_m"), ({"centre_radius_m": 0.2}, "centre_radius_m"),
+    ({"embed": "volume"}, "embed"),
 ])
 def test_bad_configuration(monkeypatch, kw, word):
     import gmsh
@@ -166,6 +167,19 @@ def test_quarter_model_matches_full(jamming):
         rq, rf = q.row_at(s), jamming.row_at(s)
         assert abs(rq["centre_angle_deg"] - rf["centre_angle_deg"]) < 0.5, s
         assert rq["clamp_force_N"] == pytest.approx(rf["clamp_force_N"], rel=0.03), s
+
+
+def test_surface_embedding_equals_plane(no_jamming):
+    """aligned h = 12.8 mm, constant Ẽb = 15 N, to 15 %: the specimen as a surface in 3D
+    (gdim 3, u_z held) follows the pin-jointed curve and equals the 2D run (1 and 2 ranks)."""
+    surf = run(embed="surface", jamming=False, elongation=0.15, stops=(0.05, 0.10, 0.12, 0.15))
+    assert surf.mesh.geometry.dim == 3 and surf.config_dict()["gdim"] == 3
+    for s in (0.05, 0.10, 0.12, 0.15):
+        a, b = surf.row_at(s), no_jamming.row_at(s)
+        assert abs(a["centre_angle_deg"] - pin_jointed(s)) <= (0.5 if s <= 0.12 else 1.0), s
+        assert abs(a["centre_angle_deg"] - b["centre_angle_deg"]) < 1e-8, s
+        assert a["clamp_force_N"] == pytest.approx(b["clamp_force_N"], rel=1e-8), s
+    assert np.abs(surf.u.x.array.reshape(-1, 3)[:, 2]).max(initial=0.0) == 0.0
 
 
 def test_shear_regularisation_effect(jamming):

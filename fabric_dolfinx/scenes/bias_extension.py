@@ -85,7 +85,9 @@ def _finite_or_none(x):
 class BiasConfig:
     """One bias-extension run (SI; elongation = d/H).
 
-    Mesh: width_m, length_m (H > W), mesh_kind (meshes/bias_specimen.py), h_m, quarter.
+    Mesh: width_m, length_m (H > W), mesh_kind (meshes/bias_specimen.py), h_m, quarter;
+    embed "plane" (2D mesh, the default: the scene is in-plane) or "surface" (the same specimen as
+    a surface mesh in 3D, gdim 3, the law's surface form, u_z held at 0: for the study).
     Discretisation: element_degree 1 | 2 (vector Lagrange), quadrature_degree None (material
     default: 1 point on P1, 2×2 on Q1) or 1..8 (1 on Q1: reduced 1-point integration).
     Law: jamming (False: constant Ẽb = before_N), before_N, after_N [N], jamming_angle_deg,
@@ -100,6 +102,7 @@ class BiasConfig:
     mesh_kind: str = "aligned"
     h_m: float = 0.0128
     quarter: bool = False
+    embed: str = "plane"
     element_degree: int = 1
     quadrature_degree: Optional[int] = None
     jamming: bool = True
@@ -154,6 +157,8 @@ class BiasConfig:
             raise ValueError(f"mesh_kind must be one of {MESH_KINDS}, got {self.mesh_kind!r}")
         if self.quarter not in (True, False):
             raise ValueError(f"quarter must be True or False, got {self.quarter!r}")
+        if self.embed not in ("plane", "surface"):
+            raise ValueError(f"embed must be 'plane' or 'surface', got {self.embed!r}")
         integer("element_degree", 1, 2)
         if self.quadrature_degree is not None:
             integer("quadrature_degree", 1, 8)
@@ -199,10 +204,12 @@ class BiasExtension:
         W, H = cfg.width_m, cfg.length_m
         self.D = H - W
         self.sm = sm = meshing.bias_specimen(comm, width_m=W, length_m=H, mesh_kind=cfg.mesh_kind,
-                                             h_m=cfg.h_m, quarter=cfg.quarter)
+                                             h_m=cfg.h_m, quarter=cfg.quarter,
+                                             gdim=3 if cfg.embed == "surface" else None)
         mesh, ft, tags = sm.mesh, sm.facet_tags, sm.tags
         self.mesh = mesh
-        self.V = V = compat.functionspace(mesh, "Lagrange", cfg.element_degree, (2,))
+        gd = self.gdim = mesh.geometry.dim
+        self.V = V = compat.functionspace(mesh, "Lagrange", cfg.element_degree, (gd,))
         self.u = u = dolfinx.fem.Function(V, name="displacement_m")
         s = float(np.hypot(*self.fab.warp0_m))          # yarn spacing, 6.4 mm
         r = 1.0 / math.sqrt(2.0)
@@ -226,6 +233,11 @@ class BiasExtension:
             for c in (0, 1):
                 bcs.append(fix_component(V, facet_dofs(V, ft, tags["bottom_clamp"], c), c)[0])
             self._pull_factor = 1.0
+        if gd == 3:                  # a membrane has no stiffness out of its plane: hold u_z
+            Vz, _ = V.sub(2).collapse()
+            z_dofs = dolfinx.fem.locate_dofs_geometrical(
+                (V.sub(2), Vz), lambda x: np.full(x.shape[1], True))[0]
+            bcs.append(fix_component(V, z_dofs, 2)[0])
         self.problem = SNESProblem(R, u, bcs, mat.tangent(R),
                                    force_scale_N=self.fab.warp_rigidity_N,
                                    rtol_abs=cfg.newton_atol_N / self.fab.warp_rigidity_N,
@@ -248,7 +260,7 @@ class BiasExtension:
         self._points = mat.qmap.compile(ufl.as_vector([self._eps[0], self._eps[1], self._eps[2],
                                                        theta]))
         X = compat.eval_expression(mat.qmap.compile(x), mesh, mat.qmap.owned_cells)
-        X = X.reshape(-1, 2)
+        X = X.reshape(-1, gd)
         ax, ay = np.abs(X[:, 0]), np.abs(X[:, 1])
         edge = sm.info.get("mesh_edge_m", cfg.h_m)
         self._zone1_inner = (ay - ax - self.D / 2) / math.sqrt(2.0) >= 2.0 * edge
@@ -261,7 +273,7 @@ class BiasExtension:
         if cfg.element_degree == 1:
             self.u_out = u
         else:                                       # XDMF needs the mesh's degree
-            self.u_out = dolfinx.fem.Function(compat.functionspace(mesh, "Lagrange", 1, (2,)),
+            self.u_out = dolfinx.fem.Function(compat.functionspace(mesh, "Lagrange", 1, (gd,)),
                                               name="displacement_m")
         self._cells = self._cell_geometry()
         self.rows: list = []
@@ -356,7 +368,7 @@ class BiasExtension:
         gdm = compat.mesh_geometry_dofmap(self.mesh)[:nloc]
         X = self.mesh.geometry.x[:, :2][gdm]
         cd = compat.cell_dofs(self.V)[:nloc, :gdm.shape[1]]   # vertex dofs, geometry order
-        poly = X + self.u.x.array.reshape(-1, 2)[cd]
+        poly = X + self.u.x.array.reshape(-1, self.gdim)[cd][..., :2]
         if poly.shape[1] == 4:                               # tensor-product -> polygon order
             poly = poly[:, [0, 1, 3, 2]]
         g = self.comm.gather((cen, area, ang, poly), root=0)
@@ -400,7 +412,7 @@ class BiasExtension:
             return None
         nloc = compat.num_owned_cells(self.mesh)
         cd = compat.cell_dofs(self.V)[:nloc, :4]
-        U = self.u.x.array.reshape(-1, 2)[cd]                         # (n, 4, 2)
+        U = self.u.x.array.reshape(-1, self.gdim)[cd][..., :2]        # (n, 4, 2)
         gamma = np.array([1.0, -1.0, -1.0, 1.0])                      # dolfinx vertex order
         hg = np.linalg.norm(np.einsum("k,nkd->nd", gamma, U), axis=1) / 4.0
         # mean gradient scale from the edge differences
@@ -485,7 +497,9 @@ class BiasExtension:
         q = self.mat.qmap
         return {**cfg.as_dict(), "cell": cell, "num_cells": self.num_cells,
                 "num_dofs": self.num_dofs,
-                "element": f"P{cfg.element_degree} vector Lagrange on {cell}s",
+                "element": f"P{cfg.element_degree} vector Lagrange on {cell}s"
+                           + (" (surface in 3D)" if self.gdim == 3 else ""),
+                "gdim": self.gdim,
                 "integration": f"quadrature degree {q.degree}, {q.num_points} point(s) per cell",
                 "mesh_info": {k: v for k, v in self.sm.info.items() if k != "params"},
                 "warp0_m": list(self.warp0), "weft0_m": list(self.weft0),
@@ -585,6 +599,9 @@ def add_arguments(p):
                         "in the study; the yarn spacing is 0.0064)")
     p.add_argument("--quarter", action="store_true",
                    help="quarter model with symmetry planes (an approximation, see the docs)")
+    p.add_argument("--embed", choices=("plane", "surface"), default="plane",
+                   help="plane: 2D mesh (default: the scene is in-plane); surface: the same "
+                        "specimen as a surface mesh in 3D (gdim 3, u_z held at 0)")
     p.add_argument("--degree", type=int, default=1, help="Lagrange degree 1 or 2, default 1")
     p.add_argument("--quadrature-degree", type=int, default=None,
                    help="quadrature degree (default: material default; 1 on quads = reduced)")
@@ -605,6 +622,7 @@ def config_from_args(args) -> BiasConfig:
     if not (isinstance(e, float) and 0.0 < e <= 0.5):
         raise ValueError(f"--elongation must be in (0, 0.5], got {e!r}")
     return BiasConfig(mesh_kind=args.mesh_kind, h_m=args.h_m, quarter=args.quarter,
+                      embed=args.embed,
                       element_degree=args.degree, quadrature_degree=args.quadrature_degree,
                       jamming=not args.no_jamming, jamming_angle_deg=args.jamming_angle_deg,
                       after_N=args.after_N, shear_reg_N_per_m=args.shear_reg, form=args.form,
@@ -691,9 +709,11 @@ STUDY = {
              for d in (1, 2)
              for q in ({}, {"quadrature_degree": 1})
              if not (k == "aligned" and d == 2)]
-            + [{**_STUDY_BASE, "h_m": h, "quarter": True} for h in (0.0128, 0.0064)],   # full vs quarter
-    #: an approximation (issue 5: the mirror planes swap warp and weft): shown, never a default
-    "never_default": [{"quarter": True}],
+            + [{**_STUDY_BASE, "h_m": h, "quarter": True} for h in (0.0128, 0.0064)]    # full vs quarter
+            + [{**_STUDY_BASE, "h_m": h, "embed": "surface"} for h in (0.0128, 0.0064)],  # 2D vs 3D
+    #: the quarter model is an approximation (issue 5: the mirror planes swap warp and weft);
+    #: the surface in 3D is more than an in-plane scene needs: shown, never a default
+    "never_default": [{"quarter": True}, {"embed": "surface"}],
 }
 
 
