@@ -21,18 +21,40 @@ from fabric_dolfinx.material import FabricMaterial
 from fabric_dolfinx.solvers import SNESProblem
 
 
-#: linear solvers of the Newton steps (PETSc options). Measured at 102 400 cells, 1 rank: MUMPS
-#: 15.9 s; CG + GAMG does not converge in 2000 iterations (DIVERGED_LINEAR_SOLVE, 117 s);
-#: GMRES + BoomerAMG converges but takes 287 s: stiff yarns (Ẽ ~ 1e5 N) against a 10 N shear
-#: rigidity make the tangent too ill-conditioned for algebraic multigrid out of the box.
-#: Direct solvers, 1 -> 2 ranks (same session): MUMPS 16.7 -> 14.1 s (1.18), MUMPS with PT-Scotch
-#: ordering 17.1 -> 14.0 s (1.22), SuperLU_DIST 21.7 -> 16.7 s (1.30); energies equal to 13 digits.
+#: linear solvers of the Newton steps (PETSc options). Measured at 102 400 cells (session 3,
+#: 2-core VM shared with other runs; "phases" from PETSc's log events):
+#: - MUMPS (LU, automatic ordering = PORD in Debian 12's build): 18.9 s on 1 rank, of which 16.8 s
+#:   numeric factorisation (4 of them), 0.9 s Jacobian assembly; 16.1 s on 2 ranks (factorisation
+#:   14.2 s): speed-up 1.17. The factorisation is the whole cost and MUMPS does not scale here.
+#: - With OpenBLAS instead of Debian's default reference BLAS (apt-get install libopenblas0-serial,
+#:   or LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/openblas-serial): 6.7 s on 1 rank (2.8x faster),
+#:   6.6 s on 2 ranks; whole process 11.2 s against 10.7 s (medians of 5 pairs, 1.03). METIS
+#:   ordering (mumps-metis, ICNTL(7) = 5): 7.8 -> 6.4 s (1.22).
+#: - Parallel analysis (ICNTL(28) = 2 with PT-Scotch or ParMETIS): "Error in external library" in
+#:   the symbolic factorisation of Debian 12's MUMPS. (Before session 3 the mat_mumps_* options
+#:   never reached MUMPS — SNESProblem dropped them before the first factorisation; the earlier
+#:   "PT-Scotch 1.22" was plain MUMPS. Fixed and tested in tests/test_solver.py.)
+#: - LDLᵀ (mumps-ldlt: the total form's tangent is symmetric): 13.4 s against 21.3 s for LU in the
+#:   same (loaded) session, 1.6x faster serially; not faster on 2 ranks under that load.
+#: - SuperLU_DIST: 26.2 s on 1 rank under the same load; earlier 21.7 -> 16.7 s (1.30).
+#: - A lagged LU (factorised once per solve) as GMRES preconditioner: 561 GMRES iterations for
+#:   the 4 Newton steps, 137 s: the tangent changes too much between Newton iterations.
+#: - CG + GAMG does not converge in 2000 iterations (DIVERGED_LINEAR_SOLVE, 117 s); GMRES +
+#:   BoomerAMG converges but takes 287 s: stiff yarns (Ẽ ~ 1e5 N) against a 10 N shear rigidity
+#:   make the tangent too ill-conditioned for algebraic multigrid out of the box.
+#: The machine itself: two copies of an OpenBLAS dgemm (or of a memory stream) run at once are each
+#: 1.2–1.5x slower than one alone, so a BLAS-bound code cannot reach a speed-up of 1.6 on it.
+#: Energies agree between rank counts to 13 digits in every run.
 SOLVERS = {"mumps": {},
+           "mumps-verbose": {"mat_mumps_icntl_4": 2},
+           "mumps-metis": {"mat_mumps_icntl_7": 5},
+           "mumps-scotch": {"mat_mumps_icntl_7": 3},
+           "mumps-parmetis": {"mat_mumps_icntl_28": 2, "mat_mumps_icntl_29": 2},
            "mumps-ptscotch": {"mat_mumps_icntl_28": 2, "mat_mumps_icntl_29": 1},
            "superlu_dist": {"pc_factor_mat_solver_type": "superlu_dist"},
            "mumps-lagged": {"snes_lag_preconditioner": 100, "ksp_type": "gmres", "ksp_rtol": 1e-10,
                             "ksp_max_it": 200},
-           "mumps-ldlt": {"pc_type": "cholesky", "mat_mumps_sym": 2},
+           "mumps-ldlt": {"pc_type": "cholesky"},
            "cg-gamg": {"ksp_type": "cg", "pc_type": "gamg", "ksp_rtol": 1e-10, "ksp_max_it": 2000},
            "gmres-hypre": {"ksp_type": "gmres", "pc_type": "hypre", "pc_hypre_type": "boomeramg",
                            "ksp_rtol": 1e-10, "ksp_max_it": 2000}}

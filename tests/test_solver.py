@@ -214,6 +214,20 @@ def test_petsc_options_and_prefix(comm):
     assert reason_text(-5) == "DIVERGED_MAX_IT" and reason_text(2) == "CONVERGED_FNORM_ABS"
 
 
+@pytest.mark.skipif(not PETSc.Sys.hasExternalPackage("mumps"), reason="PETSc without MUMPS")
+def test_mumps_options_reach_the_factorisation(comm):
+    """mat_mumps_* options are read when the first factorisation is set up (after the problem
+    is built): they must still be there then (ICNTL(7) = 5: METIS ordering; 7 is the default)."""
+    sq = Square(comm, petsc_options={"mat_mumps_icntl_7": 5})
+    plain = Square(comm)
+    for s in (sq, plain):
+        s.set_stretch(1.2)
+        assert s.problem.solve().converged and s.error(1.2) < TOL_U
+    pc = lambda s: s.problem.snes.getKSP().getPC()
+    assert pc(sq).getFactorMatrix().getMumpsIcntl(7) == 5
+    assert pc(plain).getFactorMatrix().getMumpsIcntl(7) == 7
+
+
 def test_snes_monitor_option(comm, capfd):
     sq = Square(comm, petsc_options={"snes_monitor": None})
     sq.set_stretch(1.1)

@@ -123,7 +123,10 @@ class SNESProblem:
         snes.setFromOptions()
         snes.getKSP().setFromOptions()
         for k in opts:
-            db.delValue(self.prefix + k)
+            # the factor matrix's options (mat_mumps_icntl_*, ...) are read when the first
+            # factorisation is set up, after this: they stay (the prefix is this problem's own)
+            if not str(k).startswith("mat_"):
+                db.delValue(self.prefix + k)
         snes.setMonitor(self._monitor)
         self.snes = snes
 
