@@ -98,6 +98,9 @@ class _StateMaterial:
         """∫ P : ∇v dA over the reference mesh [N·m] (per unit virtual displacement)."""
         return ufl.inner(self.piola, ufl.grad(v)) * self.dx
 
+    #: the consistent tangent of internal_work is symmetric (the stress derives from a potential)
+    tangent_is_symmetric = False
+
     def tangent(self, residual, du=None):
         """Consistent tangent of a residual form by ufl.derivative."""
         if du is None:
@@ -191,6 +194,14 @@ class FabricMaterial(_StateMaterial):
         self.yarn_cauchy = yarn_sigma
         self._compile_updates()
         self._warn_singular()
+
+    @property
+    def tangent_is_symmetric(self) -> bool:
+        """True for the total form: every family's force T_i(ε_i) makes δW the variation of
+        W = Σ (ℓ_i0/A0)·∫ T_i(ε)·e^ε dε (and the resin and G_reg terms have potentials), so the
+        consistent tangent is symmetric (SNESProblem may then use LDLᵀ). The incremental forms
+        carry a stored stress: not a potential, not symmetric."""
+        return self.form == "total"
 
     @staticmethod
     def _pad(value, gdim):

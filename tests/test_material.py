@@ -131,3 +131,35 @@ def test_projected_fields_of_a_homogeneous_state():
         assert np.allclose(e[:, 0], 0.0, atol=1e-14)
         assert np.allclose(e[:, 1], 0.5 * math.log(1 + g * g), rtol=1e-12)
         assert np.allclose(e[:, 2], 0.0, atol=1e-14)     # warp spacing unchanged
+
+
+@pytest.mark.parametrize("gdim", [2, 3])
+def test_total_form_tangent_is_symmetric(gdim):
+    """The claim behind SNESProblem(symmetric=...): the assembled total-form tangent at a general
+    deformed state (sheared, stretched, non-orthogonal yarns, jamming law, resin, G_reg) equals
+    its transpose; the incremental form does not claim it."""
+    sp = 0.0064
+    if gdim == 2:
+        mesh = _sheet(MPI.COMM_WORLD)
+        weft0 = (0.002, sp)
+    else:
+        mesh, ey = tilted_surface("triangle")
+        weft0 = tuple(np.array([0.002, 0.0, 0.0]) + sp * ey)
+    V = compat.functionspace(mesh, "Lagrange", 1, (gdim,))
+    u = dolfinx.fem.Function(V)
+    u.interpolate(lambda x: np.vstack([0.02 * x[0] + 0.15 * x[1] ** 2, 0.1 * x[0] * x[1] - 0.01 * x[1]]
+                                      + ([0.03 * x[0] * x[1]] if gdim == 3 else [])))
+    p = params.table1_shear(shear_regularisation_N_per_m=1.0).replace(
+        warp0_m=(sp, 0.0, 0.0)[:gdim], weft0_m=weft0,
+        shear_yarn=params.JammingLaw(15.0, 2.0e4, 80.0, 0.0))
+    mat = FabricMaterial(mesh, p, u)
+    assert mat.tangent_is_symmetric
+    assert not FabricMaterial(mesh, p, u, form="incremental").tangent_is_symmetric
+    J = mat.tangent(mat.internal_work(ufl.TestFunction(V)))
+    A = dolfinx.fem.petsc.assemble_matrix(compat.form(J))
+    A.assemble()
+    At = A.copy()
+    At.transpose()
+    At.axpy(-1.0, A)
+    assert A.norm() > 0.0
+    assert At.norm() <= 1e-12 * A.norm()

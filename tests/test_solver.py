@@ -228,6 +228,23 @@ def test_mumps_options_reach_the_factorisation(comm):
     assert pc(plain).getFactorMatrix().getMumpsIcntl(7) == 7
 
 
+@pytest.mark.skipif(not PETSc.Sys.hasExternalPackage("mumps"), reason="PETSc without MUMPS")
+def test_symmetric_problem_uses_ldlt_and_gives_the_lu_answer(comm):
+    """symmetric=True (the neo-Hookean tangent is symmetric): LDLᵀ with MUMPS, the same solution
+    and Newton iterations as LU."""
+    ldlt, lu = Square(comm, symmetric=True), Square(comm)
+    assert ldlt.problem.linear_solver == "preonly/cholesky (mumps)"
+    assert lu.problem.linear_solver == "preonly/lu (mumps)"
+    for s in (ldlt, lu):
+        s.set_stretch(1.3)
+    ra, rb = ldlt.problem.solve(), lu.problem.solve()
+    assert ra.converged and ldlt.error(1.3) < TOL_U
+    assert ra.iterations == rb.iterations
+    assert ldlt.force() == pytest.approx(lu.force(), rel=1e-10)
+    with pytest.raises(ValueError, match="symmetric"):
+        Square(comm, symmetric="yes")
+
+
 def test_snes_monitor_option(comm, capfd):
     sq = Square(comm, petsc_options={"snes_monitor": None})
     sq.set_stretch(1.1)

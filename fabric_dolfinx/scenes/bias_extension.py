@@ -242,7 +242,8 @@ class BiasExtension:
                                    force_scale_N=self.fab.warp_rigidity_N,
                                    rtol_abs=cfg.newton_atol_N / self.fab.warp_rigidity_N,
                                    rtol=cfg.newton_rtol, max_it=cfg.max_it,
-                                   petsc_options=cfg.petsc_options)
+                                   petsc_options=cfg.petsc_options,
+                                   symmetric=mat.tangent_is_symmetric)
         self._force = ReactionForce(mat, V, ft, top, 1)
 
         # ---- measurements (forms and expressions compiled once)
@@ -508,7 +509,8 @@ class BiasExtension:
                                         "bottom clamp u = 0, top clamp u = (0, d), sides free"),
                 "centre_angle_definition": (f"mean yarn angle over the reference disc r < "
                                             f"{cfg.centre_radius_m} m at the centre"),
-                "params": self.fab.as_dict(), "mpi_ranks": self.comm.size}
+                "params": self.fab.as_dict(), "mpi_ranks": self.comm.size,
+                "linear_solver": self.problem.linear_solver}
 
 
 # ------------------------------------------------------------------------------------- plots

@@ -329,7 +329,8 @@ class ShearRun:
         opts.update(dict(cfg.snes_options))
         self.problem = SNESProblem(self.residual, u, self.bcs, self.mat.tangent(self.residual),
                                    force_scale_N=force_scale, petsc_options=opts,
-                                   rtol_abs=cfg.rtol_abs, max_it=cfg.max_it)
+                                   rtol_abs=cfg.rtol_abs, max_it=cfg.max_it,
+                                   symmetric=self.mat.tangent_is_symmetric)
         # the load pattern as a vector (Dirichlet rows zero): Δ = f·u / (κL)
         self.f = dolfinx.fem.petsc.assemble_vector(compat.form(pattern))
         self.f.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
@@ -663,6 +664,7 @@ class ShearRun:
                 "gdim": self.gdim,
                 "quadrature_degree": self.mat.qmap.degree,
                 "quadrature_points_per_cell": self.mat.qmap.num_points,
+                "linear_solver": self.problem.linear_solver,
                 "trellis_angle_end_deg": self.theta_end, "load_end_N_per_m": self.p_end,
                 "conjugate_displacement_end_m": self.delta_end,
                 "steps": self.steps, "failure": self.failure,
