@@ -34,7 +34,7 @@ from fabric_dolfinx.solvers import SNESProblem
 #:   the symbolic factorisation of Debian 12's MUMPS. (Before session 3 the mat_mumps_* options
 #:   never reached MUMPS — SNESProblem dropped them before the first factorisation; the earlier
 #:   "PT-Scotch 1.22" was plain MUMPS. Fixed and tested in tests/test_solver.py.)
-#: - LDLᵀ (mumps-ldlt: the total form's tangent is symmetric): 13.4 s against 21.3 s for LU in the
+#: - LDLᵀ (mumps, the default since session 3: the total form's tangent is symmetric): 13.4 s against 21.3 s for LU in the
 #:   same (loaded) session, 1.6x faster serially; not faster on 2 ranks under that load.
 #: - SuperLU_DIST: 26.2 s on 1 rank under the same load; earlier 21.7 -> 16.7 s (1.30).
 #: - A lagged LU (factorised once per solve) as GMRES preconditioner: 561 GMRES iterations for
@@ -45,7 +45,8 @@ from fabric_dolfinx.solvers import SNESProblem
 #: The machine itself: two copies of an OpenBLAS dgemm (or of a memory stream) run at once are each
 #: 1.2–1.5x slower than one alone, so a BLAS-bound code cannot reach a speed-up of 1.6 on it.
 #: Energies agree between rank counts to 13 digits in every run.
-SOLVERS = {"mumps": {},
+SOLVERS = {"mumps": {},                  # LDLᵀ for the (symmetric) total form, as the scenes
+           "mumps-lu": {"pc_type": "lu"},
            "mumps-verbose": {"mat_mumps_icntl_4": 2},
            "mumps-metis": {"mat_mumps_icntl_7": 5},
            "mumps-scotch": {"mat_mumps_icntl_7": 3},
@@ -54,7 +55,6 @@ SOLVERS = {"mumps": {},
            "superlu_dist": {"pc_factor_mat_solver_type": "superlu_dist"},
            "mumps-lagged": {"snes_lag_preconditioner": 100, "ksp_type": "gmres", "ksp_rtol": 1e-10,
                             "ksp_max_it": 200},
-           "mumps-ldlt": {"pc_type": "cholesky"},
            "cg-gamg": {"ksp_type": "cg", "pc_type": "gamg", "ksp_rtol": 1e-10, "ksp_max_it": 2000},
            "gmres-hypre": {"ksp_type": "gmres", "pc_type": "hypre", "pc_hypre_type": "boomeramg",
                            "ksp_rtol": 1e-10, "ksp_max_it": 2000}}
@@ -65,7 +65,8 @@ def main():
     ap.add_argument("--n", type=int, default=320, help="cells per side (320: 102400 cells)")
     ap.add_argument("--form", default="total", choices=["total", "incremental"])
     ap.add_argument("--solver", default="mumps", choices=sorted(SOLVERS),
-                    help="linear solver of each Newton step (default mumps: direct LU)")
+                    help="linear solver of each Newton step (default mumps: direct LDLᵀ for the "
+                         "total form, LU for the incremental one, as in the scenes)")
     a = ap.parse_args()
     comm = MPI.COMM_WORLD
     PETSc.Log.begin()                     # per-phase times of the solve (PETSc's log events)
@@ -83,7 +84,7 @@ def main():
     g1.interpolate(lambda x: np.vstack([np.full(x.shape[1], 2e-3), np.full(x.shape[1], 4e-3)]))
     bcs = [dolfinx.fem.dirichletbc(g0, left), dolfinx.fem.dirichletbc(g1, right)]
     pb = SNESProblem(R, u, bcs, mat.tangent(R), force_scale_N=p.warp_rigidity_N,
-                     petsc_options=SOLVERS[a.solver])
+                     petsc_options=SOLVERS[a.solver], symmetric=mat.tangent_is_symmetric)
     comm.barrier()
     t_setup = time.perf_counter() - t0
     t1 = time.perf_counter()
@@ -95,7 +96,8 @@ def main():
                        op=MPI.SUM)
     ncells = comm.allreduce(compat.num_owned_cells(mesh), op=MPI.SUM)
     if comm.rank == 0:
-        print(f"ranks {comm.size}, {ncells} cells, form {a.form}, solver {a.solver}: set-up {t_setup:.2f} s, "
+        print(f"ranks {comm.size}, {ncells} cells, form {a.form}, solver {a.solver} "
+              f"[{pb.linear_solver}]: set-up {t_setup:.2f} s, "
               f"solve {t_solve:.2f} s ({res.iterations} Newton its, {res.reason}), "
               f"energy {W:.12e} J")
     phases = {"residual": "SNESFunctionEval", "jacobian": "SNESJacobianEval",
