@@ -19,6 +19,11 @@ from mpi4py import MPI
 from .params import check_positive
 
 
+def _rows(a, idx):
+    """a[idx] for the rows of a 2D array (``take``: the same values, several times faster)."""
+    return a.take(idx, axis=0)
+
+
 def _vec3(name, v):
     a = np.asarray(v, dtype=float).reshape(-1)
     if a.size != 3 or not np.all(np.isfinite(a)):
@@ -30,7 +35,12 @@ def _vec3(name, v):
 
 # ------------------------------------------------------------------------------------ shapes
 class Shape:
-    """Base: ``distance(p)`` -> (d (m,), n (m, 3)), d > 0 outside the solid, n outward."""
+    """Base: ``distance(p)`` -> (d (m,), n (m, 3)), d > 0 outside the solid, n outward.
+
+    ``lipschitz``: the signed distance changes by at most |Δp| when a point moves by Δp (an exact
+    distance, or a min/max of such): a solver may then skip points far from the surface until
+    they have moved that far. False unless a subclass states it (a shape of yours may not be)."""
+    lipschitz = False
 
     def distance(self, p):
         raise NotImplementedError
@@ -38,6 +48,17 @@ class Shape:
     def sdf(self, p):
         """Signed distance only (cheaper when the normal is not needed)."""
         return self.distance(p)[0]
+
+    def sdf_context(self, p):
+        """(sdf(p), context): the signed distance of all points and what :meth:`normal_at` needs
+        to give the normals of some of them without starting again (contact: the distance of
+        every node, the normal of the few in contact)."""
+        return self.sdf(p), p
+
+    def normal_at(self, context, idx):
+        """Outward normals (len(idx), 3) of the points ``idx`` of the last :meth:`sdf_context`;
+        read-only (may be a broadcast view)."""
+        return self.distance(context[idx])[1]
 
     def __or__(self, other):
         return Union(self, other)
@@ -49,6 +70,8 @@ class Shape:
 class Sphere(Shape):
     """Solid ball of ``radius`` about ``centre``; ``inverted``: the solid is everything outside
     the ball (a spherical cavity)."""
+
+    lipschitz = True
 
     def __init__(self, radius, centre=(0.0, 0.0, 0.0), inverted=False):
         self.radius = check_positive("radius", radius)
@@ -64,13 +87,27 @@ class Sphere(Shape):
         return (-d, -n) if self.inverted else (d, n)
 
     def sdf(self, p):
+        return self.sdf_context(p)[0]
+
+    def sdf_context(self, p):
         r = np.asarray(p, dtype=float) - self.centre
-        d = np.sqrt(np.einsum("ij,ij->i", r, r)) - self.radius
-        return -d if self.inverted else d
+        d = np.sqrt(np.einsum("ij,ij->i", r, r))
+        # inverted: R − |r| (= −(|r| − R) exactly: rounding is symmetric)
+        return (np.subtract(self.radius, d, out=d) if self.inverted
+                else np.subtract(d, self.radius, out=d)), r
+
+    def normal_at(self, r, idx):
+        r = _rows(r, idx)                            # as distance(p[idx]) computes it
+        L = np.sqrt((r * r).sum(axis=1))             # = np.linalg.norm(r, axis=1), op for op
+        n = r / np.where(L > 0, L, 1.0)[:, None]
+        n[L == 0] = (0.0, 0.0, 1.0)
+        return -n if self.inverted else n
 
 
 class HalfSpace(Shape):
     """Solid {x : (x − point)·normal ≤ 0}; the plane through ``point`` with outward ``normal``."""
+
+    lipschitz = True
 
     def __init__(self, point, normal):
         self.point = _vec3("point", point)
@@ -79,17 +116,35 @@ class HalfSpace(Shape):
         if ln == 0:
             raise ValueError("normal must be non-zero")
         self.normal = n / ln
+        self._normal_row = self.normal[None, :]
+        # normal along an axis: d = ±(p_k − point_k), the value of the dot product with the
+        # other terms exactly zero, without the (m, 3) temporaries
+        ax = np.flatnonzero(self.normal != 0.0)
+        self._axis = int(ax[0]) if ax.size == 1 and abs(self.normal[ax[0]]) == 1.0 else None
 
     def distance(self, p):
-        d = (np.asarray(p, dtype=float) - self.point) @ self.normal
+        d = self.sdf(p)
         return d, np.broadcast_to(self.normal, (len(d), 3)).copy()
 
     def sdf(self, p):
-        return (np.asarray(p, dtype=float) - self.point) @ self.normal
+        p = np.asarray(p, dtype=float)
+        k = self._axis
+        if k is None:
+            return (p - self.point) @ self.normal
+        d = p[:, k] - self.point[k]
+        return np.negative(d, out=d) if self.normal[k] < 0 else d
+
+    def sdf_context(self, p):
+        return self.sdf(p), None
+
+    def normal_at(self, context, idx):
+        return self._normal_row.repeat(len(idx), axis=0)
 
 
 class Box(Shape):
     """Axis-aligned solid box between corners ``lower`` and ``upper`` (exact signed distance)."""
+
+    lipschitz = True
 
     def __init__(self, lower, upper):
         self.lower, self.upper = _vec3("lower", lower), _vec3("upper", upper)
@@ -119,6 +174,8 @@ class Box(Shape):
 class Cylinder(Shape):
     """Solid circular cylinder of ``radius`` about an axis parallel to z through ``centre``
     (x, y, z of its mid-height), height ``height`` (exact signed distance)."""
+
+    lipschitz = True
 
     def __init__(self, radius, height, centre=(0.0, 0.0, 0.0)):
         self.radius, self.height = check_positive("radius", radius), check_positive("height", height)
@@ -154,6 +211,7 @@ class _Combination(Shape):
         if len(shapes) < 2:
             raise ValueError(f"{self._name} needs at least two shapes")
         self.shapes = shapes
+        self.lipschitz = all(getattr(sh, "lipschitz", False) for sh in shapes)
 
     @staticmethod
     def _better(d_new, d):
@@ -174,6 +232,37 @@ class _Combination(Shape):
             d2 = s.sdf(p)
             d = np.where(self._better(d2, d), d2, d)
         return d
+
+    def sdf_context(self, p):
+        """The context: which member gives each point's distance, and the members' contexts."""
+        d, c = self.shapes[0].sdf_context(p)
+        ctx, which = [c], None
+        for k, s in enumerate(self.shapes[1:], start=1):
+            d2, c = s.sdf_context(p)
+            ctx.append(c)
+            take = self._better(d2, d)
+            d = np.where(take, d2, d)
+            # two members: the mask itself (True: the second)
+            which = take if which is None else np.where(take, np.int8(k), which.astype(np.int8))
+        return d, (which, ctx)
+
+    def normal_at(self, context, idx):
+        which, ctx = context
+        w = which[idx]
+        n = np.empty((len(idx), 3))
+        if w.dtype == bool:
+            sels = ((~w).nonzero()[0], w.nonzero()[0])
+        else:
+            sels = [(w == k).nonzero()[0] for k in range(len(self.shapes))]
+        for s, c, sel in zip(self.shapes, ctx, sels):
+            if sel.size == len(idx):                 # one member gives them all
+                return s.normal_at(c, idx)
+        for s, c, sel in zip(self.shapes, ctx, sels):
+            if sel.size:
+                ns = s.normal_at(c, idx[sel])
+                for j in range(3):                   # column by column: faster than rows
+                    n[:, j][sel] = ns[:, j]
+        return n
 
 
 class Union(_Combination):
@@ -273,14 +362,22 @@ class ContactForces:
     friction_pen: np.ndarray   # (p, 3) friction force on them [N]
     gap: np.ndarray            # (m,) d − offset [m] (< 0: penetration of the offset surface)
     penalty_energy: float      # Σ ½ k g² over penetrating nodes [J] (local sum)
+    #: None: ``gap`` is of all m nodes; else ``gap`` is of the nodes ``gap_index`` only (a
+    #: solver that checked only the candidate nodes near the tool) and ``num_nodes`` is m
+    gap_index: np.ndarray = None
+    num_nodes: int = -1
 
     @property
     def force_pen(self) -> np.ndarray:
-        """(p, 3) total force on the nodes in contact [N]."""
-        return self.normal_pen + self.friction_pen
+        """(p, 3) total force on the nodes in contact [N] (computed once)."""
+        f = self.__dict__.get("_force_pen")
+        if f is None:
+            f = self.__dict__["_force_pen"] = self.normal_pen + self.friction_pen
+        return f
 
     def _full(self, a):
-        out = np.zeros((self.gap.shape[0], 3))
+        m = self.gap.shape[0] if self.num_nodes < 0 else self.num_nodes
+        out = np.zeros((m, 3))
         out[self.index] = a
         return out
 
@@ -316,6 +413,15 @@ class RigidTool:
     def velocity(self, t):
         return self.motion.velocity(t)
 
+    @property
+    def gap_bounded_by_motion(self) -> bool:
+        """True when a node's gap changes by at most its own motion plus the tool's translation
+        (a translated shape with a 1-Lipschitz signed distance, contact as defined here): a
+        solver may then check only the nodes near the tool until they could have reached it."""
+        cls = type(self)
+        return (cls.contact is RigidTool.contact and cls.distance is RigidTool.distance
+                and bool(getattr(self.shape, "lipschitz", False)))
+
     def distance(self, x, t):
         """Signed distance [m] and outward normal of points x (m, 3) to the tool at time t."""
         return self.shape.distance(np.asarray(x, dtype=float) - self.translation(t))
@@ -331,19 +437,29 @@ class RigidTool:
         sliding within one explicit step (so friction never reverses it: stable for any ε)."""
         x = np.asarray(x, dtype=float)
         xs = x - self.translation(t)
-        g = self.shape.sdf(xs) - offset
-        pen = np.flatnonzero(g < 0)
+        shape = self.shape
+        if hasattr(shape, "sdf_context"):
+            d, ctx = shape.sdf_context(xs)
+        else:                                        # a shape of one's own: distance (and sdf)
+            d, ctx = shape.sdf(xs), xs
+        g = d - offset
+        pen = (g < 0).nonzero()[0]
         if pen.size == 0:
             z = np.zeros((0, 3))
             return ContactForces(pen, z, z, g, 0.0)
-        _, n = self.shape.distance(xs[pen])
-        gp = g[pen]
+        n = shape.normal_at(ctx, pen) if hasattr(shape, "normal_at") else shape.distance(xs[pen])[1]
+        fn, fric, energy = self._forces(pen, g[pen], n, v, t, stiffness, slip_velocity, stick_limit)
+        return ContactForces(pen, fn, fric, g, energy)
+
+    def _forces(self, pen, gp, n, v, t, stiffness, slip_velocity, stick_limit):
+        """Penalty and friction forces (p, 3) and penalty energy on the penetrating nodes ``pen``
+        of gaps gp (< 0) and normals n; v, stiffness, stick_limit over all the nodes."""
         k = np.asarray(stiffness, dtype=float)
         k = k[pen] if k.ndim else np.full(pen.size, float(k))
         fn_mag = -k * gp
         fn = fn_mag[:, None] * n
         if self.friction > 0:
-            vr = v[pen] - self.velocity(t)
+            vr = _rows(v, pen) - self.velocity(t)
             vt = vr - np.einsum("ij,ij->i", vr, n)[:, None] * n
             s = np.sqrt(np.einsum("ij,ij->i", vt, vt) + slip_velocity ** 2)
             coef = self.friction * fn_mag / s
@@ -353,7 +469,7 @@ class RigidTool:
             fric = -coef[:, None] * vt
         else:
             fric = np.zeros_like(fn)
-        return ContactForces(pen, fn, fric, g, float(0.5 * np.sum(k * gp * gp)))
+        return fn, fric, float(0.5 * (k * gp * gp).sum())
 
 
 # ------------------------------------------------------------------------ the paper's moulds
@@ -475,13 +591,26 @@ class BlankHolder(RigidTool):
     def contact(self, x, v, t, stiffness, offset, slip_velocity, stick_limit=None):
         x = np.asarray(x, dtype=float)
         m = x.shape[0]
-        k_all = np.broadcast_to(np.asarray(stiffness, dtype=float), (m,))
-        inside = np.flatnonzero(np.hypot(x[:, 0], x[:, 1]) >= self.inner_radius)
-        self.solve_height(x[inside, 2], k_all[inside], offset, t)
-        # contact of the nodes in the footprint only; the others feel nothing
-        sl = None if stick_limit is None else np.broadcast_to(stick_limit, (m,))[inside]
-        sub = super().contact(x[inside], v[inside], t, k_all[inside], offset, slip_velocity, sl)
-        gap = np.full(m, math.inf)
-        gap[inside] = sub.gap
-        return ContactForces(inside[sub.index], sub.normal_pen, sub.friction_pen, gap,
-                             sub.penalty_energy)
+        k_all = np.asarray(stiffness, dtype=float)
+        if k_all.shape != (m,):
+            k_all = np.broadcast_to(k_all, (m,))
+        inside = (np.hypot(x[:, 0], x[:, 1]) >= self.inner_radius).nonzero()[0]
+        z_in = x[:, 2][inside]
+        self.solve_height(z_in, k_all[inside], offset, t)
+        # contact of the nodes in the footprint only; the others feel nothing (gap: +inf, not
+        # stored: the result keeps the gaps of the footprint's nodes). RigidTool.contact on the
+        # footprint, written out for the flat ring (normal +z, through z_h): the same values
+        # (its gap is ((x − (0, 0, z_h)) − 0)·e_z − offset), without the (m, 3) copies
+        g = (z_in - self.translation(t)[2]) - offset
+        pen_in = (g < 0).nonzero()[0]
+        pen = inside[pen_in]
+        if pen.size == 0:
+            z = np.zeros((0, 3))
+            return ContactForces(pen, z, z, g, 0.0, gap_index=inside, num_nodes=m)
+        if stick_limit is not None:
+            stick_limit = np.asarray(stick_limit, dtype=float)
+            if stick_limit.ndim and stick_limit.shape != (m,):
+                stick_limit = np.broadcast_to(stick_limit, (m,))
+        n = self.shape.normal_at(None, pen)
+        fn, fric, energy = self._forces(pen, g[pen_in], n, v, t, k_all, slip_velocity, stick_limit)
+        return ContactForces(pen, fn, fric, g, energy, gap_index=inside, num_nodes=m)

@@ -16,6 +16,14 @@ nothing of fabrics), h_e the smallest altitude of the current triangle, k/m the 
 frequency (2·k/m when a tool such as a blank holder squeezes the sheet against another).
 Δt = dt_factor·Δt_est, re-estimated every ``dt_update_every`` steps.
 
+Contact candidates: a tool whose gap is bounded by the motion (``RigidTool.gap_bounded_by_motion``:
+a rigidly translated shape with a 1-Lipschitz signed distance) is checked on all owned nodes only
+every so often; in between only on the candidates, the nodes whose gap was ≤ ``contact_margin_m``
+at that full check. A node's gap falls by at most its own travel plus the tool's translation
+since then; the solver sums Δt·max|v| over its owned nodes and checks every node again once that
+sum plus |Δx_tool| reaches half the margin (and at every recorded step, for the exact minimum
+gap), so a node left out cannot be in contact: the forces are those of the full check.
+
 Energy accounting (J): internal U (from an energy form), kinetic K, penalty E_pen, friction and
 damping dissipation D_f, D_d, gravity work W_g and tool work W_tool; the balance
 W_tool + W_g − (U + K + E_pen + D_f + D_d) is reported. Instability: the kinetic energy exceeds
@@ -34,6 +42,7 @@ import dolfinx
 from mpi4py import MPI
 
 from .. import compat
+from .. import tools as T
 from ..params import check_positive
 
 
@@ -105,13 +114,15 @@ class ExplicitDynamics:
     dt_factor : Δt = dt_factor·Δt_est (> 0; default 0.9). reference_speed_m_per_s : v_ref of the
         instability bound (e.g. the tool speed). min_dt_ratio : stop (ExplicitInstability, kind
         "dt_collapsed") when Δt_est falls below this fraction of its initial value (0: never).
+    contact_margin_m : the candidate margin [m] (module docstring); None: half the smallest cell
+        altitude at the start; 0: check every node at every step.
     """
 
     def __init__(self, u, internal_force, energy=None, *, areal_density_kg_per_m2,
                  cell_stiffness, tools=(), penalty_factor=0.25, slip_velocity_m_per_s=1e-3,
                  damping_per_s=0.0, gravity_m_per_s2=(0.0, 0.0, -9.81), mass_scaling=1.0,
                  fixed=(), dt_factor=0.9, dt_update_every=100, check_every=10,
-                 reference_speed_m_per_s=1.0, min_dt_ratio=0.1):
+                 reference_speed_m_per_s=1.0, min_dt_ratio=0.1, contact_margin_m=None):
         self.u = u
         V = u.function_space
         self.V = V
@@ -176,6 +187,21 @@ class ExplicitDynamics:
         self._E0 = None
         self.history = []
         self.timing = {"assemble_s": 0.0, "step_s": 0.0, "steps": 0}
+        # work arrays, reused every step
+        shp = (self.n_own, self.bs)
+        self._x, self._fc, self._a = np.empty(shp), np.empty(shp), np.empty(shp)
+        self._t1, self._vn = np.empty(shp), np.empty(shp)
+        self._stick, self._stick_dt = None, None
+        # contact candidates (module docstring): per tool, None (always every node) or a state
+        if contact_margin_m is None:
+            h = self._min_altitude()
+            contact_margin_m = 0.5 * h if math.isfinite(h) else 0.0
+        self.contact_margin = check_positive("contact_margin_m", contact_margin_m, allow_zero=True)
+        self._cand = [{} if (self.contact_margin > 0
+                             and getattr(tc.tool, "gap_bounded_by_motion", False)) else None
+                      for tc in self.tools]
+        self._filtering = any(c is not None for c in self._cand)
+        self._travel = 0.0            # Σ Δt·max|v| over the owned nodes since the start [m]
 
     # --------------------------------------------------------------------------- helpers
     @property
@@ -185,6 +211,15 @@ class ExplicitDynamics:
     def positions(self):
         """Current owned node positions (n_own, 3) [m]."""
         return self.X0 + self.u_own
+
+    def _min_altitude(self) -> float:
+        """Smallest altitude [m] of the current owned cells over all ranks."""
+        arr = self.u.x.array.reshape(-1, self.bs)
+        P = self._Xall[self.cells] + arr[self.cells]
+        e = np.stack([P[:, 1] - P[:, 0], P[:, 2] - P[:, 1], P[:, 0] - P[:, 2]], axis=1)
+        A = 0.5 * np.linalg.norm(np.cross(e[:, 0], -e[:, 2]), axis=1)
+        h = 2.0 * A / np.linalg.norm(e, axis=2).max(axis=1)
+        return self.comm.allreduce(float(h.min()) if h.size else math.inf, op=MPI.MIN)
 
     def estimate_dt(self, include_contact=True) -> float:
         """Stable Δt estimate [s] from the current cell stiffness and altitudes (global min)."""
@@ -224,28 +259,69 @@ class ExplicitDynamics:
             return float("nan")
         return self.comm.allreduce(dolfinx.fem.assemble_scalar(self.energy_form), op=MPI.SUM)
 
-    def _acceleration(self, u_own, v):
-        """a^n from u^n and v^{n−½} (damping and friction explicit); fixed components zeroed."""
-        x = self.X0 + u_own
+    def _acceleration(self, u_own, v, full=True):
+        """a^n from u^n and v^{n−½} (damping and friction explicit); fixed components zeroed.
+
+        The result lives in a work array, valid until the next call. full: check every node
+        against every tool (else only the candidates where allowed)."""
+        x = np.add(self.X0, u_own, out=self._x)
         fint = self.internal_force()
-        fc, contacts = self._contact(x, v, self.t)
-        a = self.gravity + (fc - fint) * self._inv_m - self.damping * v
+        fc, contacts = self._contact(x, v, self.t, full)
+        # a = g + (f_c − f_int)/m − c·v, in place (the same operations in the same order)
+        a = np.subtract(fc, fint, out=self._a)
+        a *= self._inv_m
+        a += self.gravity
+        a -= np.multiply(v, self.damping, out=self._t1)
         a *= self._freef
         return a, contacts
 
-    def _contact(self, x, v, t):
-        fc = np.zeros_like(x)
+    def _contact(self, x, v, t, full=True):
+        fc = self._fc
+        fc.fill(0.0)
         out = {}
-        stick = self.m / self.dt
-        for tc in self.tools:
-            c = tc.tool.contact(x, v, t, self.k_pen, tc.offset_m, self.eps_v, stick_limit=stick)
-            fc[c.index] += c.force_pen
-            out[tc.tool.name] = c
+        if self._stick_dt != self.dt:
+            self._stick, self._stick_dt = self.m / self.dt, self.dt
+        stick = self._stick
+        for tc, cand in zip(self.tools, self._cand):
+            tool = tc.tool
+            c = None
+            if cand is not None and not full and cand.get("use"):
+                dT = tool.translation(t) - cand["translation"]
+                moved = self._travel - cand["travel"] + math.sqrt(float(dT @ dT))
+                if moved < 0.5 * self.contact_margin:
+                    idx = cand["index"]
+                    if idx.size:
+                        ci = tool.contact(x.take(idx, axis=0), v.take(idx, axis=0), t,
+                                          self.k_pen[idx], tc.offset_m, self.eps_v,
+                                          stick_limit=stick[idx])
+                        c = T.ContactForces(idx[ci.index], ci.normal_pen, ci.friction_pen, ci.gap,
+                                            ci.penalty_energy, gap_index=idx, num_nodes=x.shape[0])
+                    else:
+                        z = np.zeros((0, 3))
+                        c = T.ContactForces(idx, z, z, np.zeros(0), 0.0, gap_index=idx,
+                                            num_nodes=x.shape[0])
+            if c is None:
+                c = tool.contact(x, v, t, self.k_pen, tc.offset_m, self.eps_v, stick_limit=stick)
+                if cand is not None:                 # a full check: new candidates
+                    idx = (c.gap <= self.contact_margin).nonzero()[0]
+                    if c.gap_index is not None:
+                        idx = c.gap_index[idx]
+                    cand["index"] = idx
+                    # worth it only when they are a small part (a gather costs as much as a check)
+                    cand["use"] = idx.size <= 0.5 * x.shape[0]
+                    cand["translation"] = np.array(tool.translation(t), dtype=float)
+                    cand["travel"] = self._travel
+            if c.index.size:
+                f = c.force_pen
+                for j in range(self.bs):             # fc[index] += f, column by column (faster)
+                    fc[:, j][c.index] += f[:, j]
+            out[tool.name] = c
         return fc, out
 
     # ----------------------------------------------------------------------------- stepping
     def record(self) -> EnergyRecord:
-        """Energies at the current step (collective)."""
+        """Energies at the current step (collective). The minimum gaps are those of the last
+        contact evaluation: exact after a full check, as at every step the solver records."""
         c = self._last_contact
         m = self.m[:, None]
         loc = np.array([getattr(self, "_K_loc", 0.0),
@@ -287,6 +363,10 @@ class ExplicitDynamics:
         nloc = self.n_own
         v = self.v
         t_wall = time.perf_counter()
+        for cand in self._cand:            # u may have been changed between runs: check all nodes
+            if cand is not None:
+                cand.clear()
+        t1 = self._t1
         while self.t < t_end - 1e-15 and (max_steps is None or self.step_count < max_steps):
             n = self.step_count
             if n % self.dt_update_every == 0 and n > 0:
@@ -301,22 +381,26 @@ class ExplicitDynamics:
             dt = min(self.dt, t_end - self.t) if t_end - self.t > 1e-3 * self.dt else self.dt
             # at the first step v holds v^0 (start from rest or a given velocity): half step
             dtp = 0.0 if dt_prev is None else dt_prev
-            a, contacts = self._acceleration(arr[:nloc], v)
-            v_n = v + 0.5 * dtp * a                 # velocity at t_n (energy terms)
+            recording = bool(record_every and n % record_every == 0) or self._E0 is None
+            a, contacts = self._acceleration(arr[:nloc], v, full=recording)
+            v_n = np.add(v, np.multiply(a, 0.5 * dtp, out=t1), out=self._vn)   # v at t_n (energies)
             # work / dissipation over the step (rates at t_n times the mean step)
             hdt = 0.5 * (dtp + dt)
             for ci_tool in self.tools:
                 tl = ci_tool.tool
                 ci = contacts[tl.name]
                 vt = tl.velocity(self.t)
-                self.acc["tool_work"] += hdt * float(np.sum(ci.force_pen @ vt))
-                if tl.friction > 0 and ci.index.size:
-                    self.acc["friction"] -= hdt * float(np.sum(ci.friction_pen * (v_n[ci.index] - vt)))
+                if ci.index.size:
+                    self.acc["tool_work"] += hdt * float((ci.force_pen @ vt).sum())
+                    if tl.friction > 0:
+                        self.acc["friction"] -= hdt * float(
+                            (ci.friction_pen * (v_n.take(ci.index, axis=0) - vt)).sum())
             if c > 0:
                 self.acc["damping"] += hdt * c * float(np.einsum("i,ij,ij->", self.m, v_n, v))
             self._last_contact = contacts
-            v_next = v + hdt * a                    # a is zero on fixed components
-            if (record_every and n % record_every == 0) or self._E0 is None:
+            dv = np.multiply(a, hdt, out=t1)        # a is zero on fixed components
+            if recording:
+                v_next = v + dv
                 # kinetic energy at t_n as ½·m·v^{n−½}·v^{n+½}: with U it is the energy leapfrog
                 # conserves exactly for a linear system (½·m·v_n² oscillates by O((ω·Δt)²))
                 # (at the start v^{∓½} = v^0 ∓ ½Δt·a^0)
@@ -326,9 +410,11 @@ class ExplicitDynamics:
                 self.history.append(rec)
                 if on_record is not None:
                     on_record(rec)
-            v[:] = v_next
-            arr[:nloc] += dt * v
+            v += dv                                 # v^{n+½}
+            arr[:nloc] += np.multiply(v, dt, out=t1)
             u.x.scatter_forward()
+            if self._filtering and nloc:
+                self._travel += dt * math.sqrt(float(np.einsum("ij,ij->i", v, v).max()))
             self.t += dt
             self.step_count += 1
             dt_prev = dt
