@@ -22,28 +22,29 @@ from fabric_dolfinx.solvers import SNESProblem
 
 
 #: linear solvers of the Newton steps (PETSc options). Measured at 102 400 cells (session 3,
-#: 2-core VM shared with other runs; "phases" from PETSc's log events):
-#: - MUMPS (LU, automatic ordering = PORD in Debian 12's build): 18.9 s on 1 rank, of which 16.8 s
-#:   numeric factorisation (4 of them), 0.9 s Jacobian assembly; 16.1 s on 2 ranks (factorisation
-#:   14.2 s): speed-up 1.17. The factorisation is the whole cost and MUMPS does not scale here.
+#: 2-core VM; "phases" from PETSc's log events; solve = the Newton solve alone):
+#: - default "mumps" = LDLᵀ (the total form's tangent is symmetric): solve 10.5–10.9 s on 1 rank
+#:   (Cholesky factorisations 9.4 s of it), 6.6–7.2 s on 2 ranks: speed-up 1.47–1.60; whole
+#:   process 12.0 -> 8.2 s (medians of 3 pairs, 1.45).
+#: - "mumps-lu" (LU, the default before session 3): 17.6 s on 1 rank (factorisation 15.7 s), 11.2 s
+#:   on 2 ranks in one quiet pair (1.58); whole process 16.3 -> 14.4 s (medians, 1.13); 18.9 -> 16.1 s
+#:   in a loaded session (1.17). LDLᵀ is 1.6x faster than LU on 1 rank.
 #: - With OpenBLAS instead of Debian's default reference BLAS (apt-get install libopenblas0-serial,
-#:   or LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/openblas-serial): 6.7 s on 1 rank (2.8x faster),
-#:   6.6 s on 2 ranks; whole process 11.2 s against 10.7 s (medians of 5 pairs, 1.03). METIS
-#:   ordering (mumps-metis, ICNTL(7) = 5): 7.8 -> 6.4 s (1.22).
-#: - Parallel analysis (ICNTL(28) = 2 with PT-Scotch or ParMETIS): "Error in external library" in
-#:   the symbolic factorisation of Debian 12's MUMPS. (Before session 3 the mat_mumps_* options
-#:   never reached MUMPS — SNESProblem dropped them before the first factorisation; the earlier
-#:   "PT-Scotch 1.22" was plain MUMPS. Fixed and tested in tests/test_solver.py.)
-#: - LDLᵀ (mumps, the default since session 3: the total form's tangent is symmetric): 13.4 s against 21.3 s for LU in the
-#:   same (loaded) session, 1.6x faster serially; not faster on 2 ranks under that load.
-#: - SuperLU_DIST: 26.2 s on 1 rank under the same load; earlier 21.7 -> 16.7 s (1.30).
+#:   or LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/openblas-serial): LDLᵀ solve 4.9–5.1 s on 1 rank,
+#:   3.2–3.3 s on 2 (1.47–1.58); whole process 5.85 -> 4.02 s (medians, 1.45). LU: 6.7 s on 1 rank.
+#: - METIS ordering (mumps-metis, ICNTL(7) = 5; the automatic choice is PORD in Debian 12's build):
+#:   no better. Parallel analysis (ICNTL(28) = 2 with PT-Scotch or ParMETIS): "Error in external
+#:   library" in the symbolic factorisation of Debian 12's MUMPS. (Before session 3 the
+#:   mat_mumps_* options never reached MUMPS — SNESProblem dropped them before the first
+#:   factorisation; the earlier "PT-Scotch 1.22" was plain MUMPS. Fixed and tested.)
+#: - SuperLU_DIST: 21.7 -> 16.7 s (1.30, session 2).
 #: - A lagged LU (factorised once per solve) as GMRES preconditioner: 561 GMRES iterations for
 #:   the 4 Newton steps, 137 s: the tangent changes too much between Newton iterations.
 #: - CG + GAMG does not converge in 2000 iterations (DIVERGED_LINEAR_SOLVE, 117 s); GMRES +
 #:   BoomerAMG converges but takes 287 s: stiff yarns (Ẽ ~ 1e5 N) against a 10 N shear rigidity
 #:   make the tangent too ill-conditioned for algebraic multigrid out of the box.
-#: The machine itself: two copies of an OpenBLAS dgemm (or of a memory stream) run at once are each
-#: 1.2–1.5x slower than one alone, so a BLAS-bound code cannot reach a speed-up of 1.6 on it.
+#: The machine: two copies of an OpenBLAS dgemm (or of a memory stream) run at once are each
+#: 1.2–1.5x slower than one alone, and runs scatter by ±20 % with the VM's load.
 #: Energies agree between rank counts to 13 digits in every run.
 SOLVERS = {"mumps": {},                  # LDLᵀ for the (symmetric) total form, as the scenes
            "mumps-lu": {"pc_type": "lu"},
