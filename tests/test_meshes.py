@@ -233,3 +233,23 @@ def test_build_error_reaches_all_ranks(comm, monkeypatch):
     monkeypatch.undo()
     sm = meshing.square_sheet(comm, n=2)        # gmsh was finalised: a new mesh builds fine
     assert num_cells(sm) == 4
+
+
+def test_partition_is_repeatable(comm):
+    """Two builds of one mesh on 2 ranks give each rank the same cells (PT-Scotch with one
+    thread, set by importing fabric_dolfinx; several threads partition differently each time)."""
+    if comm.size == 1:
+        pytest.skip("partitions exist on 2 or more ranks")
+    import os
+    assert os.environ.get("SCOTCH_PTHREAD_NUMBER") is not None
+
+    def owned_midpoints():
+        sm = meshing.specimen_mesh("drape_blank", comm, n=12)
+        mesh = sm.mesh
+        n = compat.num_owned_cells(mesh)
+        mid = dolfinx.mesh.compute_midpoints(mesh, 2, np.arange(n, dtype=np.int32))
+        return np.unique(np.round(mid, 9), axis=0)
+
+    runs = [owned_midpoints() for _ in range(4)]
+    for r in runs[1:]:
+        assert r.shape == runs[0].shape and np.array_equal(r, runs[0])
