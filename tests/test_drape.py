@@ -130,7 +130,7 @@ def test_bad_arguments(comm):
 
 
 # ------------------------------------------------------------------- full runs (slow)
-#: measured (docs/drape.md): default n = 25 serial 44.9°, 2 ranks 46.5°, half speed 45.8–46.7°,
+#: measured (docs/drape.md): default n = 25 serial 44.9°, 2 ranks 45.3°, half speed 45.8–46.7°,
 #: n = 50 47.3°, holder 1000 N 45.3–46.8°; fishnet sampled alike 43.6° (n = 25), 42.3° (n = 50)
 _full = {}
 
@@ -187,9 +187,10 @@ def test_full_drape_half_tool_speed_within_1_degree(comm):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="measured 1.65 deg between 1 and 2 ranks (path "
-                   "dependence in the corner cell), see docs/drape.md")
 def test_full_drape_ranks_within_1_degree(comm):
+    """2 ranks against a serial copy. The mesh partition is repeatable (one PT-Scotch thread):
+    measured 45.336° against 44.887° (0.45°); before, with a partition that changed from run to
+    run, 44.79–46.54° (up to 1.65° off): the corner cell amplifies round-off."""
     if comm.size == 1:
         pytest.skip("run on 2 ranks: compares the distributed drape with a serial copy")
     a = _full_run(comm)["equator_diagonal_angle_deg"]
