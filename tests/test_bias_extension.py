@@ -59,7 +59,8 @@ def test_pin_jointed_reference():
     ({"jamming_angle_deg": 95.0}, "jamming_angle_deg"), ({"stops": (0.2, 0.1)}, "stops"),
     ({"stops": (0.3,), "elongation": 0.25}, "stops"), ({"predictor": 3}, "predictor"),
     ({"h_m": float("nan")}, "h_m"), ({"centre_radius_m": 0.2}, "centre_radius_m"),
-    ({"embed": "volume"}, "embed"),
+    ({"embed": "volume"}, "embed"), ({"mesh_angle_deg": 5.0}, "mesh_angle_deg"),
+    ({"mesh_angle_deg": 30.0, "mesh_kind": "axis-quad"}, "mesh_angle_deg"),
 ])
 def test_bad_configuration(monkeypatch, kw, word):
     import gmsh
@@ -180,6 +181,15 @@ def test_surface_embedding_equals_plane(no_jamming):
         assert abs(a["centre_angle_deg"] - b["centre_angle_deg"]) < 1e-8, s
         assert a["clamp_force_N"] == pytest.approx(b["clamp_force_N"], rel=1e-8), s
     assert np.abs(surf.u.x.array.reshape(-1, 3)[:, 2]).max(initial=0.0) == 0.0
+
+
+def test_mesh_rotated_against_the_yarns():
+    """mesh_angle_deg = 30: the aligned kind's lattice at ±30° to the pull, the yarns still at
+    ±45° (for the study: a mesh rotated against the yarns)."""
+    case = bx.BiasExtension(bx.BiasConfig(h_m=0.0064, mesh_angle_deg=30.0))
+    assert case.sm.info["mesh_yarn_angle_deg"] == pytest.approx(30.0, abs=0.05)
+    assert math.degrees(math.atan2(case.warp0[0], case.warp0[1])) == pytest.approx(45.0, abs=1e-12)
+    assert case.config_dict()["mesh_angle_deg"] == 30.0
 
 
 def test_shear_regularisation_effect(jamming):

@@ -88,6 +88,9 @@ class BiasConfig:
     Mesh: width_m, length_m (H > W), mesh_kind (meshes/bias_specimen.py), h_m, quarter;
     embed "plane" (2D mesh, the default: the scene is in-plane) or "surface" (the same specimen as
     a surface mesh in 3D, gdim 3, the law's surface form, u_z held at 0: for the study).
+    mesh_angle_deg: None (the aligned lattice along the yarns, ±45°) or the angle [deg] of the
+    aligned kind's lattice to the pull while the yarns stay at ±45°: a mesh rotated against the
+    yarns, for the study (the lattice needs even counts: e.g. 30, 35, 44, 50 at h = 6.4 mm).
     Discretisation: element_degree 1 | 2 (vector Lagrange), quadrature_degree None (material
     default: 1 point on P1, 2×2 on Q1) or 1..8 (1 on Q1: reduced 1-point integration).
     Law: jamming (False: constant Ẽb = before_N), before_N, after_N [N], jamming_angle_deg,
@@ -103,6 +106,7 @@ class BiasConfig:
     h_m: float = 0.0128
     quarter: bool = False
     embed: str = "plane"
+    mesh_angle_deg: Optional[float] = None
     element_degree: int = 1
     quadrature_degree: Optional[int] = None
     jamming: bool = True
@@ -159,6 +163,11 @@ class BiasConfig:
             raise ValueError(f"quarter must be True or False, got {self.quarter!r}")
         if self.embed not in ("plane", "surface"):
             raise ValueError(f"embed must be 'plane' or 'surface', got {self.embed!r}")
+        if self.mesh_angle_deg is not None:
+            num("mesh_angle_deg", 10.0, 80.0)
+            if self.mesh_kind != "aligned":
+                raise ValueError(f"mesh_angle_deg applies to mesh_kind 'aligned' only, got "
+                                 f"mesh_kind={self.mesh_kind!r}")
         integer("element_degree", 1, 2)
         if self.quadrature_degree is not None:
             integer("quadrature_degree", 1, 8)
@@ -205,7 +214,9 @@ class BiasExtension:
         self.D = H - W
         self.sm = sm = meshing.bias_specimen(comm, width_m=W, length_m=H, mesh_kind=cfg.mesh_kind,
                                              h_m=cfg.h_m, quarter=cfg.quarter,
-                                             gdim=3 if cfg.embed == "surface" else None)
+                                             gdim=3 if cfg.embed == "surface" else None,
+                                             **({} if cfg.mesh_angle_deg is None
+                                                else {"yarn_angle_deg": cfg.mesh_angle_deg}))
         mesh, ft, tags = sm.mesh, sm.facet_tags, sm.tags
         self.mesh = mesh
         gd = self.gdim = mesh.geometry.dim
@@ -601,6 +612,9 @@ def add_arguments(p):
                         "in the study; the yarn spacing is 0.0064)")
     p.add_argument("--quarter", action="store_true",
                    help="quarter model with symmetry planes (an approximation, see the docs)")
+    p.add_argument("--mesh-angle-deg", type=float, default=None,
+                   help="aligned kind only: lattice angle to the pull [deg] while the yarns stay "
+                        "at ±45° (a mesh rotated against the yarns; default: along the yarns)")
     p.add_argument("--embed", choices=("plane", "surface"), default="plane",
                    help="plane: 2D mesh (default: the scene is in-plane); surface: the same "
                         "specimen as a surface mesh in 3D (gdim 3, u_z held at 0)")
@@ -624,7 +638,7 @@ def config_from_args(args) -> BiasConfig:
     if not (isinstance(e, float) and 0.0 < e <= 0.5):
         raise ValueError(f"--elongation must be in (0, 0.5], got {e!r}")
     return BiasConfig(mesh_kind=args.mesh_kind, h_m=args.h_m, quarter=args.quarter,
-                      embed=args.embed,
+                      embed=args.embed, mesh_angle_deg=args.mesh_angle_deg,
                       element_degree=args.degree, quadrature_degree=args.quadrature_degree,
                       jamming=not args.no_jamming, jamming_angle_deg=args.jamming_angle_deg,
                       after_N=args.after_N, shear_reg_N_per_m=args.shear_reg, form=args.form,
@@ -712,7 +726,8 @@ STUDY = {
              for q in ({}, {"quadrature_degree": 1})
              if not (k == "aligned" and d == 2)]
             + [{**_STUDY_BASE, "h_m": h, "quarter": True} for h in (0.0128, 0.0064)]    # full vs quarter
-            + [{**_STUDY_BASE, "h_m": h, "embed": "surface"} for h in (0.0128, 0.0064)],  # 2D vs 3D
+            + [{**_STUDY_BASE, "h_m": h, "embed": "surface"} for h in (0.0128, 0.0064)]   # 2D vs 3D
+            + [{**_STUDY_BASE, "h_m": 0.0064, "mesh_angle_deg": a} for a in (44.0, 35.0, 30.0)],  # rotated
     #: the quarter model is an approximation (issue 5: the mirror planes swap warp and weft);
     #: the surface in 3D is more than an in-plane scene needs: shown, never a default
     "never_default": [{"quarter": True}, {"embed": "surface"}],
