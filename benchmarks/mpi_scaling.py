@@ -23,12 +23,13 @@ from fabric_dolfinx.solvers import SNESProblem
 
 #: linear solvers of the Newton steps (PETSc options). Measured at 102 400 cells (session 3,
 #: 2-core VM; "phases" from PETSc's log events; solve = the Newton solve alone):
-#: - default "mumps" = LDLᵀ (the total form's tangent is symmetric): solve 10.5–10.9 s on 1 rank
-#:   (Cholesky factorisations 9.4 s of it), 6.6–7.2 s on 2 ranks: speed-up 1.47–1.60; whole
-#:   process 12.0 -> 8.2 s (medians of 3 pairs, 1.45).
-#: - "mumps-lu" (LU, the default before session 3): 17.6 s on 1 rank (factorisation 15.7 s), 11.2 s
-#:   on 2 ranks in one quiet pair (1.58); whole process 16.3 -> 14.4 s (medians, 1.13); 18.9 -> 16.1 s
-#:   in a loaded session (1.17). LDLᵀ is 1.6x faster than LU on 1 rank.
+#: - default "mumps" = LU (as the scenes): 17.6 s on 1 rank (factorisation 15.7 s), 11.2 s on 2
+#:   ranks in one quiet pair (1.58); whole process 16.3 -> 14.4 s (medians of 3 pairs, 1.13);
+#:   18.9 -> 16.1 s in a loaded session (1.17).
+#: - "mumps-ldlt" (SNESProblem(symmetric=True): the total form's tangent is symmetric): solve
+#:   10.5–10.9 s on 1 rank (Cholesky factorisations 9.4 s of it), 6.6–7.2 s on 2 ranks: speed-up
+#:   1.47–1.60; whole process 12.0 -> 8.2 s (medians, 1.45). 1.6x faster than LU on 1 rank; not the
+#:   scenes' default (NaN at a dry fabric's nearly singular start on PETSc 3.22 with 2 ranks).
 #: - With OpenBLAS instead of Debian's default reference BLAS (apt-get install libopenblas0-serial,
 #:   or LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/openblas-serial): LDLᵀ solve 4.9–5.1 s on 1 rank,
 #:   3.2–3.3 s on 2 (1.47–1.58); whole process 5.85 -> 4.02 s (medians, 1.45). LU: 6.7 s on 1 rank.
@@ -46,8 +47,8 @@ from fabric_dolfinx.solvers import SNESProblem
 #: The machine: two copies of an OpenBLAS dgemm (or of a memory stream) run at once are each
 #: 1.2–1.5x slower than one alone, and runs scatter by ±20 % with the VM's load.
 #: Energies agree between rank counts to 13 digits in every run.
-SOLVERS = {"mumps": {},                  # LDLᵀ for the (symmetric) total form, as the scenes
-           "mumps-lu": {"pc_type": "lu"},
+SOLVERS = {"mumps": {},                  # LU, as the scenes
+           "mumps-ldlt": {},             # LDLᵀ (SNESProblem(symmetric=True)) for the total form
            "mumps-verbose": {"mat_mumps_icntl_4": 2},
            "mumps-metis": {"mat_mumps_icntl_7": 5},
            "mumps-scotch": {"mat_mumps_icntl_7": 3},
@@ -66,8 +67,8 @@ def main():
     ap.add_argument("--n", type=int, default=320, help="cells per side (320: 102400 cells)")
     ap.add_argument("--form", default="total", choices=["total", "incremental"])
     ap.add_argument("--solver", default="mumps", choices=sorted(SOLVERS),
-                    help="linear solver of each Newton step (default mumps: direct LDLᵀ for the "
-                         "total form, LU for the incremental one, as in the scenes)")
+                    help="linear solver of each Newton step (default mumps: direct LU, as in "
+                         "the scenes; mumps-ldlt: LDLᵀ for the symmetric total form)")
     a = ap.parse_args()
     comm = MPI.COMM_WORLD
     PETSc.Log.begin()                     # per-phase times of the solve (PETSc's log events)
@@ -85,7 +86,8 @@ def main():
     g1.interpolate(lambda x: np.vstack([np.full(x.shape[1], 2e-3), np.full(x.shape[1], 4e-3)]))
     bcs = [dolfinx.fem.dirichletbc(g0, left), dolfinx.fem.dirichletbc(g1, right)]
     pb = SNESProblem(R, u, bcs, mat.tangent(R), force_scale_N=p.warp_rigidity_N,
-                     petsc_options=SOLVERS[a.solver], symmetric=mat.tangent_is_symmetric)
+                     petsc_options=SOLVERS[a.solver],
+                     symmetric=a.solver == "mumps-ldlt" and mat.tangent_is_symmetric)
     comm.barrier()
     t_setup = time.perf_counter() - t0
     t1 = time.perf_counter()

@@ -253,8 +253,7 @@ class BiasExtension:
                                    force_scale_N=self.fab.warp_rigidity_N,
                                    rtol_abs=cfg.newton_atol_N / self.fab.warp_rigidity_N,
                                    rtol=cfg.newton_rtol, max_it=cfg.max_it,
-                                   petsc_options=cfg.petsc_options,
-                                   symmetric=mat.tangent_is_symmetric)
+                                   petsc_options=cfg.petsc_options)
         self._force = ReactionForce(mat, V, ft, top, 1)
 
         # ---- measurements (forms and expressions compiled once)

@@ -329,8 +329,7 @@ class ShearRun:
         opts.update(dict(cfg.snes_options))
         self.problem = SNESProblem(self.residual, u, self.bcs, self.mat.tangent(self.residual),
                                    force_scale_N=force_scale, petsc_options=opts,
-                                   rtol_abs=cfg.rtol_abs, max_it=cfg.max_it,
-                                   symmetric=self.mat.tangent_is_symmetric)
+                                   rtol_abs=cfg.rtol_abs, max_it=cfg.max_it)
         # the load pattern as a vector (Dirichlet rows zero): Δ = f·u / (κL)
         self.f = dolfinx.fem.petsc.assemble_vector(compat.form(pattern))
         self.f.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)

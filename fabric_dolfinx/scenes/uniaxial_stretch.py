@@ -78,7 +78,7 @@ def run(args, out, log):
         z_dofs = dolfinx.fem.locate_dofs_geometrical((V.sub(2), Vz), lambda x: np.full(x.shape[1], True))[0]
         bcs.append(fix_component(V, z_dofs, 2)[0])
     problem = SNESProblem(R, u, bcs, mat.tangent(R),
-                          force_scale_N=fab.warp_rigidity_N, symmetric=mat.tangent_is_symmetric)
+                          force_scale_N=fab.warp_rigidity_N)
     force = ReactionForce(mat, V, ft, tags["right"], 0)
     steps = []
 

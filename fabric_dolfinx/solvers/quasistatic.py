@@ -70,7 +70,9 @@ class SNESProblem:
     "snes_linesearch_type": "bt"}); they override the defaults: newtonls with basic line search,
     direct LU (MUMPS if PETSc has it); with ``symmetric=True`` (a symmetric tangent, e.g.
     ``FabricMaterial.tangent_is_symmetric``) and MUMPS, LDLᵀ instead (Cholesky with pivoting,
-    indefinite tangents allowed): about 1.6x faster factorisations at 100k cells.
+    indefinite tangents allowed): about 1.6x faster factorisations at 100k cells. Opt-in: the
+    scenes keep LU, since on PETSc 3.22 (Debian 13) with 2 ranks LDLᵀ returns NaN at the
+    nearly singular start of a dry fabric (E_M = 0, small G_reg), where LU converges.
     Stopping: |F| < rtol |F0|, or |F| < atol = rtol_abs * force_scale_N [N] (force_scale_N: a
     characteristic force of the problem, e.g. the yarn rigidity), or after max_it iterations
     (diverged); stol (step norm) 0 by default.
