@@ -86,6 +86,21 @@ def test_quick_drape_same_on_serial_copy(comm):
     assert np.allclose(out[0], out[1], rtol=1e-5, atol=1e-12)
 
 
+def test_contact_candidates_change_nothing(comm):
+    """Contact candidates (default margin) against a full check of every node at every step
+    (--contact-margin 0): the same history, bitwise, over 1500 steps of the quick drape (the
+    upper mould and the holder in contact, friction sliding)."""
+    hist = []
+    for margin in (None, 0.0):
+        d = H.Drape(args(**QUICK, contact_margin=margin), comm)
+        assert (d.ex.contact_margin > 0) == (margin is None)
+        hist.append(d.ex.run(d.t_end, record_every=100, max_steps=1500))
+    a, b = ([(r.step, r.internal, r.kinetic, r.penalty, r.friction, r.tool_work,
+              tuple(r.tool_force["upper"])) for r in h] for h in hist)
+    assert len(a) > 10 and a == b
+    assert hist[0][-1].friction > 0 and hist[0][-1].tool_force["upper"][2] != 0.0
+
+
 def test_quick_drape_blank_holder_holds_the_set_force(comm):
     """During the stroke the holder ring presses the flange against the upper mould's face with
     exactly its set force, standing one fabric thickness below the face (later, when the coarse

@@ -78,6 +78,10 @@ def add_arguments(p):
                    help=f"Coulomb friction holder/fabric, default {HOLDER_FRICTION:g}")
     p.add_argument("--penalty-factor", type=float, default=0.25, help="contact penalty k = factor·m·ω², default 0.25")
     p.add_argument("--dt-factor", type=float, default=0.9, help="Δt / stable estimate, default 0.9")
+    p.add_argument("--contact-margin", type=float, default=None,
+                   help="contact candidates: between full checks only nodes within this gap [m] "
+                        "of a mould are checked (the forces are exactly those of a full check); "
+                        "default half the smallest cell altitude, 0 = every node every step")
     p.add_argument("--no-gravity", action="store_true", help="switch gravity off")
     p.add_argument("--frames", type=int, default=10, help="XDMF frames over the run, default 10 (0: none)")
     p.add_argument("--kinematic-spacing", type=float, default=0.00625, help="fishnet spacing [m], default 6.25 mm")
@@ -106,6 +110,9 @@ def _check(args):
         raise ValueError("--bending and --damping must be >= 0")
     if not (0 < args.dt_factor <= 4):
         raise ValueError(f"--dt-factor must be in (0, 4], got {args.dt_factor}")
+    cm = getattr(args, "contact_margin", None)
+    if cm is not None and not (math.isfinite(cm) and cm >= 0):
+        raise ValueError(f"--contact-margin must be >= 0 [m], got {cm}")
 
 
 class Drape:
@@ -170,7 +177,8 @@ class Drape:
             penalty_factor=args.penalty_factor, slip_velocity_m_per_s=0.01 * args.speed,
             damping_per_s=args.damping, mass_scaling=args.mass_scaling, fixed=fixed,
             gravity_m_per_s2=(0.0, 0.0, 0.0 if args.no_gravity else -9.81),
-            dt_factor=args.dt_factor, reference_speed_m_per_s=args.speed)
+            dt_factor=args.dt_factor, reference_speed_m_per_s=args.speed,
+            contact_margin_m=getattr(args, "contact_margin", None))
         self.t_end = self.upper.motion.duration_s + args.hold
         self.angle_q = mat.qmap.function((), "yarn_angle_deg")
         self.angle_c = mat.qmap.compile(mat.yarn_angle_deg())
