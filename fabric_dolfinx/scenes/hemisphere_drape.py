@@ -499,7 +499,10 @@ STUDY = {
         {"compression": "softened"}, {"compression": "none"},
         {"penalty_factor": 0.1}, {"penalty_factor": 0.5},
         {"mass_scaling": 100.0}, {"mass_scaling": 100.0, "speed": 2.0, "ramp": 0.005},
-        {"n": 12, "mass_scaling": 100.0}, {"dt_factor": 2.0})],
+        {"n": 12, "mass_scaling": 100.0}, {"dt_factor": 2.0})]
+            # the scatter under small changes of the path (time step), bending on and off
+            + [{"frames": 0, "dt_factor": f, **b} for b in ({}, {"bending": 0.0})
+               for f in (0.7, 0.8, 0.85)],
 }
 
 
