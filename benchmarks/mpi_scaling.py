@@ -33,7 +33,7 @@ from fabric_dolfinx.solvers import SNESProblem
 #: - With OpenBLAS instead of Debian's default reference BLAS (apt-get install libopenblas0-serial,
 #:   or LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/openblas-serial): LDLᵀ solve 4.9–5.1 s on 1 rank,
 #:   3.2–3.3 s on 2 (1.47–1.58); whole process 5.85 -> 4.02 s (medians, 1.45). LU: 6.7 s on 1 rank.
-#: - METIS ordering (mumps-metis, ICNTL(7) = 5; the automatic choice is PORD in Debian 12's build):
+#: - METIS or SCOTCH ordering (mumps-metis, mumps-scotch: ICNTL(7) = 5, 3; automatic = PORD in Debian 12):
 #:   no better. Parallel analysis (ICNTL(28) = 2 with PT-Scotch or ParMETIS): "Error in external
 #:   library" in the symbolic factorisation of Debian 12's MUMPS. (Before session 3 the
 #:   mat_mumps_* options never reached MUMPS — SNESProblem dropped them before the first

@@ -159,6 +159,12 @@ def _full_run(comm, **kw):
     return _full[key]
 
 
+def _equator_change(comm_a, kw_a, comm_b, kw_b):
+    """|equator angle of run a − of run b| [deg] (full runs, cached)."""
+    return abs(_full_run(comm_a, **kw_a)["equator_diagonal_angle_deg"]
+               - _full_run(comm_b, **kw_b)["equator_diagonal_angle_deg"])
+
+
 def _fishnet_like_fe(n):
     from fabric_dolfinx import kinematic
     return kinematic.fishnet_drape(side_m=0.32, spacing_m=0.16 / n).equator_diagonal_cell_angle_deg()
@@ -196,9 +202,7 @@ def test_full_drape_equator_in_the_papers_window(comm):
 @pytest.mark.xfail(strict=False, reason="measured 0.87 and 1.83 deg in two runs that differ by "
                    "round-off only, see docs/drape.md")
 def test_full_drape_half_tool_speed_within_1_degree(comm):
-    a = _full_run(comm)["equator_diagonal_angle_deg"]
-    b = _full_run(comm, speed=0.5)["equator_diagonal_angle_deg"]
-    assert abs(a - b) < 1.0
+    assert _equator_change(comm, {}, comm, {"speed": 0.5}) < 1.0
 
 
 @pytest.mark.slow
@@ -208,15 +212,11 @@ def test_full_drape_ranks_within_1_degree(comm):
     run, 44.79–46.54° (up to 1.65° off): the corner cell amplifies round-off."""
     if comm.size == 1:
         pytest.skip("run on 2 ranks: compares the distributed drape with a serial copy")
-    a = _full_run(comm)["equator_diagonal_angle_deg"]
-    b = _full_run(MPI.COMM_SELF)["equator_diagonal_angle_deg"]
-    assert abs(a - b) < 1.0
+    assert _equator_change(comm, {}, MPI.COMM_SELF, {}) < 1.0
 
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=False, reason="measured 2.5 deg between n = 25 and n = 50 (the finer "
                    "mesh resolves the corner bridging), see docs/drape.md")
 def test_full_drape_twice_finer_mesh_within_1_5_degrees(comm):
-    a = _full_run(comm)["equator_diagonal_angle_deg"]
-    b = _full_run(comm, n=50)["equator_diagonal_angle_deg"]
-    assert abs(a - b) < 1.5
+    assert _equator_change(comm, {}, comm, {"n": 50}) < 1.5

@@ -42,7 +42,7 @@ from mpi4py import MPI
 from .. import compat, meshing, params as P, post
 from ..material import FabricMaterial
 from ..solvers import SNESProblem, solve_load_path
-from .common import ReactionForce, facet_dofs, fix_component
+from .common import ReactionForce, facet_dofs, fix_component, hold_out_of_plane
 
 NAME = "bias-extension"
 SUMMARY = "bias extension of the dry preform: centre yarn angle vs elongation, jamming, zones"
@@ -244,11 +244,8 @@ class BiasExtension:
             for c in (0, 1):
                 bcs.append(fix_component(V, facet_dofs(V, ft, tags["bottom_clamp"], c), c)[0])
             self._pull_factor = 1.0
-        if gd == 3:                  # a membrane has no stiffness out of its plane: hold u_z
-            Vz, _ = V.sub(2).collapse()
-            z_dofs = dolfinx.fem.locate_dofs_geometrical(
-                (V.sub(2), Vz), lambda x: np.full(x.shape[1], True))[0]
-            bcs.append(fix_component(V, z_dofs, 2)[0])
+        if gd == 3:
+            bcs.append(hold_out_of_plane(V))
         self.problem = SNESProblem(R, u, bcs, mat.tangent(R),
                                    force_scale_N=self.fab.warp_rigidity_N,
                                    rtol_abs=cfg.newton_atol_N / self.fab.warp_rigidity_N,

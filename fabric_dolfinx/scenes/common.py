@@ -25,6 +25,14 @@ def fix_component(V, dofs, component, value=0.0):
     return dolfinx.fem.dirichletbc(c, dofs, V.sub(component)), c
 
 
+def hold_out_of_plane(V):
+    """Dirichlet condition u_z = 0 on every node: a planar membrane embedded as a surface in 3D
+    has no stiffness out of its plane (an in-plane scene on a gdim-3 mesh)."""
+    Vz, _ = V.sub(2).collapse()
+    dofs = dolfinx.fem.locate_dofs_geometrical((V.sub(2), Vz), lambda x: np.full(x.shape[1], True))[0]
+    return fix_component(V, dofs, 2)[0]
+
+
 def point_dofs(V, point, component, tol=1e-10):
     """Dofs (in V) of component ``component`` at the vertex ``point`` (may be empty on a rank)."""
     p = np.asarray(point, dtype=float)

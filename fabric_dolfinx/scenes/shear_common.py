@@ -41,7 +41,7 @@ from petsc4py import PETSc
 from .. import compat, law, meshing, params as P, post
 from ..material import FORMS, FabricMaterial, OrthotropicMaterial
 from ..solvers import SNESProblem, SolverFailure, solve_load_path
-from .common import fix_component
+from .common import hold_out_of_plane
 
 LAWS = ("non-orthogonal", "orthotropic")
 CONTROLS = ("force", "displacement")
@@ -317,11 +317,8 @@ class ShearRun:
         self.residual = self.mat.internal_work(v) - self.p * pattern
         self._constraint_dofs = None            # dofs of a rigid-rotation constraint, if any
         self.bcs = geometry.supports(self)
-        if surface:                  # a membrane has no stiffness out of its plane: hold u_z
-            Vz, _ = V.sub(2).collapse()
-            z_dofs = dolfinx.fem.locate_dofs_geometrical(
-                (V.sub(2), Vz), lambda x: np.full(x.shape[1], True))[0]
-            self.bcs.append(fix_component(V, z_dofs, 2)[0])
+        if surface:
+            self.bcs.append(hold_out_of_plane(V))
 
         opts = {"snes_divergence_tolerance": compat.snes_divergence_test_off()}
         if cfg.control == "displacement":

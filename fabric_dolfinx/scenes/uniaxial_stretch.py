@@ -16,7 +16,7 @@ import dolfinx
 from .. import compat, meshing, params as P, post
 from ..material import FabricMaterial
 from ..solvers import SNESProblem, solve_load_path
-from .common import ReactionForce, facet_dofs, fix_component, point_dofs
+from .common import ReactionForce, facet_dofs, fix_component, hold_out_of_plane, point_dofs
 
 NAME = "uniaxial-stretch"
 SUMMARY = "square sheet stretched along the warp; FE edge force vs the closed form"
@@ -73,10 +73,8 @@ def run(args, out, log):
     bc_right, pull = fix_component(V, facet_dofs(V, ft, tags["right"], 0), 0)
     bc_corner, _ = fix_component(V, point_dofs(V, (0.0, 0.0), 1), 1)
     bcs = [bc_left, bc_right, bc_corner]
-    if surface:                          # a membrane has no stiffness out of its plane: hold u_z
-        Vz, _ = V.sub(2).collapse()
-        z_dofs = dolfinx.fem.locate_dofs_geometrical((V.sub(2), Vz), lambda x: np.full(x.shape[1], True))[0]
-        bcs.append(fix_component(V, z_dofs, 2)[0])
+    if surface:
+        bcs.append(hold_out_of_plane(V))
     problem = SNESProblem(R, u, bcs, mat.tangent(R),
                           force_scale_N=fab.warp_rigidity_N)
     force = ReactionForce(mat, V, ft, tags["right"], 0)
