@@ -6,6 +6,10 @@ the wall time of set-up, of the solve and of one residual+Jacobian assembly, and
 energy (which must agree between rank counts). Run it on 1 and on 2 ranks:
 
     python benchmarks/mpi_scaling.py --n 320 && mpirun -n 2 python benchmarks/mpi_scaling.py --n 320
+
+and, for the machine's ceiling (two independent serial copies at once; no answer is compared):
+
+    mpirun -n 2 python benchmarks/mpi_scaling.py --n 320 --ceiling
 """
 import argparse
 import time
@@ -33,8 +37,9 @@ from fabric_dolfinx.solvers import SNESProblem
 #: - With OpenBLAS instead of Debian's default reference BLAS (apt-get install libopenblas0-serial,
 #:   or LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/openblas-serial): LDLᵀ solve 4.9–5.1 s on 1 rank,
 #:   3.2–3.3 s on 2 (1.47–1.58); whole process 5.85 -> 4.02 s (medians, 1.45). LU: 6.7 s on 1 rank.
-#: - METIS or SCOTCH ordering (mumps-metis, mumps-scotch: ICNTL(7) = 5, 3; automatic = PORD in Debian 12):
-#:   no better. Parallel analysis (ICNTL(28) = 2 with PT-Scotch or ParMETIS): "Error in external
+#: - METIS or SCOTCH ordering (mumps-metis, mumps-scotch: ICNTL(7) = 5, 3): Debian 12's MUMPS has
+#:   neither and falls back to PORD (its verbose output: "Ordering based on PORD", 1.1e10 flops
+#:   per factorisation; AMD, ICNTL(7) = 0: 2.3e10). Parallel analysis (ICNTL(28) = 2 with PT-Scotch or ParMETIS): "Error in external
 #:   library" in the symbolic factorisation of Debian 12's MUMPS. (Before session 3 the
 #:   mat_mumps_* options never reached MUMPS — SNESProblem dropped them before the first
 #:   factorisation; the earlier "PT-Scotch 1.22" was plain MUMPS. Fixed and tested.)
@@ -46,9 +51,26 @@ from fabric_dolfinx.solvers import SNESProblem
 #:   make the tangent too ill-conditioned for algebraic multigrid out of the box.
 #: The machine: two copies of an OpenBLAS dgemm (or of a memory stream) run at once are each
 #: 1.2–1.5x slower than one alone, and runs scatter by ±20 % with the VM's load.
+#: - The ceiling (--ceiling, session 4): each of 2 ranks solves its own serial copy at the same
+#:   time, so 2 x (1-rank time) / (their time) bounds what 2 ranks can give on this machine.
+#:   Whole process, medians of 3 alternating pairs, LU: one copy alone 18.3 s, two at once 22.1 s
+#:   -> ceiling 1.67; the real 2-rank run 12.7 s against 17.0 s serial -> 1.35 (81 % of the
+#:   ceiling). Solve phase alone: ceiling 1.68 (LU) and 1.71 (LDLᵀ), against 1.19–1.48 reached.
+#:   At 230 400 cells (--n 480, 5 Newton steps): serial solve 58.4 s, 2 concurrent copies 73.1 s
+#:   (ceiling 1.60), 2 ranks 40.0–42.0 s (1.39–1.46). So 1.6 is at or above what this VM gives
+#:   two independent copies of the same work, and MUMPS's parallel factorisation loses a further
+#:   10–20 % to its shared top of the elimination tree.
+#: - Tried in session 4, no gain: ICNTL(13) = 1 (root front on one process, no ScaLAPACK):
+#:   2-rank whole process 1.00x the default (3 pairs); block low-rank factorisation
+#:   (mumps-blr, ICNTL(35) = 1, CNTL(7) = 1e-12; one run each in a noisy hour): serial solve
+#:   14.6 s, 2 ranks 13.8 s (speed-up 1.06; LU in the same hour 19.1 -> 14.9 s); GMRES + overlapping Schwarz with a MUMPS LU per rank
+#:   (gmres-asm): the subdomain factorisations take 1.9 s in all (against 16.3 s for the whole
+#:   LU), but GMRES does not converge in 1000 iterations — the trellis mechanism's near-zero
+#:   modes are global and need a coarse space.
 #: Energies agree between rank counts to 13 digits in every run.
 SOLVERS = {"mumps": {},                  # LU, as the scenes
            "mumps-ldlt": {},             # LDLᵀ (SNESProblem(symmetric=True)) for the total form
+           "mumps-blr": {"mat_mumps_icntl_35": 1, "mat_mumps_cntl_7": 1e-12},
            "mumps-verbose": {"mat_mumps_icntl_4": 2},
            "mumps-metis": {"mat_mumps_icntl_7": 5},
            "mumps-scotch": {"mat_mumps_icntl_7": 3},
@@ -57,6 +79,10 @@ SOLVERS = {"mumps": {},                  # LU, as the scenes
            "superlu_dist": {"pc_factor_mat_solver_type": "superlu_dist"},
            "mumps-lagged": {"snes_lag_preconditioner": 100, "ksp_type": "gmres", "ksp_rtol": 1e-10,
                             "ksp_max_it": 200},
+           "gmres-asm": {"ksp_type": "gmres", "pc_type": "asm", "pc_asm_overlap": 4,
+                         "sub_ksp_type": "preonly", "sub_pc_type": "lu",
+                         "sub_pc_factor_mat_solver_type": "mumps", "ksp_rtol": 1e-10,
+                         "ksp_gmres_restart": 300, "ksp_max_it": 1000},
            "cg-gamg": {"ksp_type": "cg", "pc_type": "gamg", "ksp_rtol": 1e-10, "ksp_max_it": 2000},
            "gmres-hypre": {"ksp_type": "gmres", "pc_type": "hypre", "pc_hypre_type": "boomeramg",
                            "ksp_rtol": 1e-10, "ksp_max_it": 2000}}
@@ -69,8 +95,15 @@ def main():
     ap.add_argument("--solver", default="mumps", choices=sorted(SOLVERS),
                     help="linear solver of each Newton step (default mumps: direct LU, as in "
                          "the scenes; mumps-ldlt: LDLᵀ for the symmetric total form)")
+    ap.add_argument("--icntl", nargs="*", default=[], metavar="K=V",
+                    help="extra MUMPS integer controls, e.g. --icntl 7=5 13=1")
+    ap.add_argument("--ceiling", action="store_true",
+                    help="every rank solves its own serial copy at the same time (run with "
+                         "mpirun -n 2): the machine's ceiling for the speed-up is "
+                         "2 x (1-rank solve time) / (the time of these concurrent solves)")
     a = ap.parse_args()
-    comm = MPI.COMM_WORLD
+    world = MPI.COMM_WORLD
+    comm = MPI.COMM_SELF if a.ceiling else world
     PETSc.Log.begin()                     # per-phase times of the solve (PETSc's log events)
     t0 = time.perf_counter()
     mesh = dolfinx.mesh.create_rectangle(comm, [np.zeros(2), np.array([0.2, 0.2])], [a.n, a.n],
@@ -86,18 +119,28 @@ def main():
     g1.interpolate(lambda x: np.vstack([np.full(x.shape[1], 2e-3), np.full(x.shape[1], 4e-3)]))
     bcs = [dolfinx.fem.dirichletbc(g0, left), dolfinx.fem.dirichletbc(g1, right)]
     pb = SNESProblem(R, u, bcs, mat.tangent(R), force_scale_N=p.warp_rigidity_N,
-                     petsc_options=SOLVERS[a.solver],
+                     petsc_options={**SOLVERS[a.solver],
+                                    **{f"mat_mumps_icntl_{kv.split('=')[0]}": kv.split("=")[1]
+                                       for kv in a.icntl}},
                      symmetric=a.solver == "mumps-ldlt" and mat.tangent_is_symmetric)
-    comm.barrier()
+    world.barrier()
     t_setup = time.perf_counter() - t0
     t1 = time.perf_counter()
     res = pb.solve()
-    comm.barrier()
+    t_own = time.perf_counter() - t1      # this rank's copy (--ceiling)
+    world.barrier()
     t_solve = time.perf_counter() - t1
     mat.commit()
     W = comm.allreduce(dolfinx.fem.assemble_scalar(dolfinx.fem.form(mat.energy_density() * mat.dx)),
                        op=MPI.SUM)
     ncells = comm.allreduce(compat.num_owned_cells(mesh), op=MPI.SUM)
+    if a.ceiling:
+        t_all = world.gather(t_own)
+        if world.rank == 0:
+            print(f"{world.size} concurrent serial copies, {ncells} cells each, solver {a.solver}: "
+                  f"solve {max(t_all):.2f} s (slowest; all: "
+                  + ", ".join(f"{t:.2f}" for t in t_all) + " s)")
+        return
     if comm.rank == 0:
         print(f"ranks {comm.size}, {ncells} cells, form {a.form}, solver {a.solver} "
               f"[{pb.linear_solver}]: set-up {t_setup:.2f} s, "
@@ -106,7 +149,7 @@ def main():
     phases = {"residual": "SNESFunctionEval", "jacobian": "SNESJacobianEval",
               "symbolic factorisation": "MatLUFactorSym", "numeric factorisation": "MatLUFactorNum",
               "Cholesky factorisation": "MatCholFctrNum", "triangular solves": "MatSolve",
-              "mat-vec": "MatMult"}
+              "mat-vec": "MatMult", "Krylov": "KSPSolve"}
     times = {k: comm.allreduce(PETSc.Log.Event(ev).getPerfInfo()["time"], op=MPI.MAX)
              for k, ev in phases.items()}
     if comm.rank == 0:

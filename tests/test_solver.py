@@ -228,6 +228,20 @@ def test_mumps_options_reach_the_factorisation(comm):
     assert pc(plain).getFactorMatrix().getMumpsIcntl(7) == 7
 
 
+def test_subdomain_solver_options_reach_the_subdomains(comm):
+    """Additive Schwarz's sub_* options are read when the preconditioner is first set up (at the
+    first solve): they must still be there then (sub_pc_type lu instead of the default ilu)."""
+    opts = {"ksp_type": "gmres", "pc_type": "asm", "ksp_rtol": 1e-12}
+    sq = Square(comm, petsc_options={**opts, "sub_pc_type": "lu"})
+    plain = Square(comm, petsc_options=opts)
+    for s in (sq, plain):
+        s.set_stretch(1.2)
+        assert s.problem.solve().converged and s.error(1.2) < TOL_U
+    sub_pc = lambda s: s.problem.snes.getKSP().getPC().getASMSubKSP()[0].getPC().getType()
+    assert sub_pc(sq) == "lu"
+    assert sub_pc(plain) == "ilu"
+
+
 @pytest.mark.skipif(not PETSc.Sys.hasExternalPackage("mumps"), reason="PETSc without MUMPS")
 def test_symmetric_problem_uses_ldlt_and_gives_the_lu_answer(comm):
     """symmetric=True (the neo-Hookean tangent is symmetric): LDLᵀ with MUMPS, the same solution

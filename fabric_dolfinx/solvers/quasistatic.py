@@ -131,9 +131,10 @@ class SNESProblem:
         snes.setFromOptions()
         snes.getKSP().setFromOptions()
         for k in opts:
-            # the factor matrix's options (mat_mumps_icntl_*, ...) are read when the first
-            # factorisation is set up, after this: they stay (the prefix is this problem's own)
-            if not str(k).startswith("mat_"):
+            # the factor matrix's options (mat_mumps_icntl_*, ...) and those of the subdomain
+            # solvers of a domain decomposition (sub_*) are read when the preconditioner is
+            # first set up, after this: they stay (the prefix is this problem's own)
+            if not str(k).startswith(("mat_", "sub_")):
                 db.delValue(self.prefix + k)
         snes.setMonitor(self._monitor)
         self.snes = snes
