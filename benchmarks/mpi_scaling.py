@@ -102,6 +102,12 @@ def main():
                          "mpirun -n 2): the machine's ceiling for the speed-up is "
                          "2 x (1-rank solve time) / (the time of these concurrent solves)")
     a = ap.parse_args()
+    icntl = {}
+    for kv in a.icntl:
+        k, sep, v = kv.partition("=")
+        if not (sep and k.isdigit() and v.lstrip("-").isdigit()):
+            ap.error(f"--icntl takes K=V with integers K (a MUMPS ICNTL index) and V, got {kv!r}")
+        icntl[f"mat_mumps_icntl_{k}"] = int(v)
     world = MPI.COMM_WORLD
     comm = MPI.COMM_SELF if a.ceiling else world
     PETSc.Log.begin()                     # per-phase times of the solve (PETSc's log events)
@@ -119,9 +125,7 @@ def main():
     g1.interpolate(lambda x: np.vstack([np.full(x.shape[1], 2e-3), np.full(x.shape[1], 4e-3)]))
     bcs = [dolfinx.fem.dirichletbc(g0, left), dolfinx.fem.dirichletbc(g1, right)]
     pb = SNESProblem(R, u, bcs, mat.tangent(R), force_scale_N=p.warp_rigidity_N,
-                     petsc_options={**SOLVERS[a.solver],
-                                    **{f"mat_mumps_icntl_{kv.split('=')[0]}": kv.split("=")[1]
-                                       for kv in a.icntl}},
+                     petsc_options={**SOLVERS[a.solver], **icntl},
                      symmetric=a.solver == "mumps-ldlt" and mat.tangent_is_symmetric)
     world.barrier()
     t_setup = time.perf_counter() - t0
