@@ -192,6 +192,45 @@ def test_failure_restores_last_converged_state(comm):
         assert np.array_equal(r, sq.u.x.array)
 
 
+def test_stall_towards_a_wall_fails_cleanly(comm):
+    """A load that inverts the elements beyond t* = 0.3: every step short of t* converges, every
+    step past it fails, so the stepper creeps towards t* (Zeno) and its consecutive-cutback count
+    keeps resetting. Without the stall test this never ends; with it the run stops after
+    stall_cutbacks cutbacks within stall_fraction of the span, in a state converged below t*."""
+    sq = Square(comm)
+    t_wall = 0.3
+    loads = []
+
+    def set_load(t):
+        loads.append(t)
+        sq.set_stretch(1.0 + 0.4 * t if t < t_wall else -0.5)
+
+    with pytest.raises(SolverFailure) as info:
+        solve_load_path(sq.problem, set_load, 1.0, 0.2, max_cutbacks=6, stall_cutbacks=8,
+                        stall_fraction=0.01, quiet=True)
+    exc = info.value
+    msg = str(exc)
+    assert "a stall: 8 cutbacks" in msg and "stall_cutbacks=8" in msg, msg
+    assert t_wall - 0.01 <= exc.last_good_t < t_wall           # crept to within 1 % of the span
+    assert exc.history[-1]["t"] == exc.last_good_t
+    assert loads[-1] == exc.last_good_t                         # load restored with the state
+    assert sq.error(1.0 + 0.4 * exc.last_good_t) < TOL_U
+    # every failed attempt before the stop either lay past the wall or was the step that stalled
+    assert len(loads) < 40
+    # switched off, the same creep runs into dt_min instead (here 1e-6: many more attempts)
+    sq2 = Square(comm)
+    n2 = []
+
+    def set_load2(t):
+        n2.append(t)
+        sq2.set_stretch(1.0 + 0.4 * t if t < t_wall else -0.5)
+
+    with pytest.raises(SolverFailure, match="dt_min"):
+        solve_load_path(sq2.problem, set_load2, 1.0, 0.2, max_cutbacks=6, stall_cutbacks=None,
+                        dt_min=1e-6, quiet=True)
+    assert len(n2) > len(loads)
+
+
 def test_petsc_options_and_prefix(comm):
     a = Square(comm, petsc_options={"snes_linesearch_type": "bt", "-snes_max_it": 7})
     b = Square(comm)
@@ -279,7 +318,9 @@ def test_problem_bad_parameters(comm, kw, name):
 
 @pytest.mark.parametrize("kw, name", [({"t_end": 0.0}, "t_end"), ({"dt0": -1.0}, "dt0"),
                                       ({"cut": 1.0}, "cut"), ({"grow": 0.5}, "grow"),
-                                      ({"max_cutbacks": -1}, "max_cutbacks")])
+                                      ({"max_cutbacks": -1}, "max_cutbacks"),
+                                      ({"stall_cutbacks": 2.5}, "stall_cutbacks"),
+                                      ({"stall_fraction": 0.0}, "stall_fraction")])
 def test_load_path_bad_parameters(comm, kw, name):
     sq = Square(comm, n=1)
     args = {"t_end": 1.0, "dt0": 0.5, **kw}

@@ -209,7 +209,8 @@ class SNESProblem:
 
 def solve_load_path(problem, set_load, t_end, dt0, *, t0: float = 0.0, dt_min=None, dt_max=None,
                     grow: float = 1.5, cut: float = 0.5, max_cutbacks: int = 6,
-                    easy_iterations: int = 4, on_commit=None, on_revert=None, monitor=None,
+                    easy_iterations: int = 4, stall_cutbacks: int | None = 25,
+                    stall_fraction: float = 1e-2, on_commit=None, on_revert=None, monitor=None,
                     log=print, quiet: bool = False):
     """Drive the load parameter t from t0 to t_end with adaptive steps; returns the history.
 
@@ -217,7 +218,11 @@ def solve_load_path(problem, set_load, t_end, dt0, *, t0: float = 0.0, dt_min=No
     attempt). After a converged step: on_commit(t), then monitor(record). After a failed attempt:
     u back to the last converged values, on_revert(), dt *= cut. After a step that converged in
     <= easy_iterations: dt = min(grow * dt, dt_max). More than max_cutbacks consecutive cutbacks,
-    or dt < dt_min: set_load(last good t) and SolverFailure.
+    or dt < dt_min: set_load(last good t) and SolverFailure. Stall test: more than
+    stall_cutbacks cutbacks in all (consecutive or not) while t advances by less than
+    stall_fraction·(t_end − t0) fail too — the Zeno crawl towards a limit point or a singular
+    tangent, where each halved step converges and the grown next one does not, so no run of
+    consecutive cutbacks ever ends it (stall_cutbacks=None: no stall test).
     history: one dict per converged step: step, t, dt, iterations, reason, residual_norms,
     cutbacks (failed attempts before it), wall_time_s. log(str) prints one line per step (rank 0).
     """
@@ -227,9 +232,12 @@ def solve_load_path(problem, set_load, t_end, dt0, *, t0: float = 0.0, dt_min=No
     dt_min = 0.0 if dt_min is None else _check("dt_min", dt_min, 0.0, min(dt0, dt_max), True, True)
     _check("grow", grow, 1.0, math.inf)
     _check("cut", cut, 0.0, 1.0, lo_closed=False)
-    for name, v in (("max_cutbacks", max_cutbacks), ("easy_iterations", easy_iterations)):
+    for name, v in (("max_cutbacks", max_cutbacks), ("easy_iterations", easy_iterations),
+                    ("stall_cutbacks", 0 if stall_cutbacks is None else stall_cutbacks)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
-            raise ValueError(f"{name} must be an integer in [0, inf), got {v!r}")
+            extra = " or None" if name == "stall_cutbacks" else ""
+            raise ValueError(f"{name} must be an integer in [0, inf){extra}, got {v!r}")
+    _check("stall_fraction", stall_fraction, 0.0, 1.0, lo_closed=False, hi_closed=True)
     say = (lambda s: None) if (quiet or problem.comm.rank != 0 or log is None) else log
 
     u = problem.u
@@ -237,6 +245,8 @@ def solve_load_path(problem, set_load, t_end, dt0, *, t0: float = 0.0, dt_min=No
     t, dt = float(t0), float(min(dt0, dt_max))
     eps = 1e-12 * (t_end - t0)
     history, step, cutbacks = [], 0, 0
+    stall_dt = stall_fraction * (t_end - t0)
+    anchor_t, stall_cuts = t, 0          # the stall window: cutbacks since t last advanced stall_dt
     t_start = time.perf_counter()
     while t_end - t > eps:
         dt_try = t_end - t if t + dt >= t_end - eps else dt
@@ -258,6 +268,8 @@ def solve_load_path(problem, set_load, t_end, dt0, *, t0: float = 0.0, dt_min=No
             say(f"step {step:4d}  t={t:.6g}  dt={dt_try:.3g}  its={res.iterations}  "
                 f"{res.reason}  {wall:.2f} s")
             cutbacks = 0
+            if t - anchor_t >= stall_dt:
+                anchor_t, stall_cuts = t, 0
             dt = min(dt_try * grow, dt_max) if res.iterations <= easy_iterations else dt_try
             t_start = time.perf_counter()
             continue
@@ -265,11 +277,20 @@ def solve_load_path(problem, set_load, t_end, dt0, *, t0: float = 0.0, dt_min=No
         if on_revert is not None:
             on_revert()
         cutbacks += 1
+        stall_cuts += 1
         dt = dt_try * cut
-        if cutbacks > max_cutbacks or dt < dt_min:
+        stalled = stall_cutbacks is not None and stall_cuts > stall_cutbacks
+        if cutbacks > max_cutbacks or dt < dt_min or stalled:
             set_load(t)
-            why = (f"{cutbacks - 1} consecutive cutbacks (max_cutbacks={max_cutbacks})"
-                   if cutbacks > max_cutbacks else f"dt={dt:.3g} < dt_min={dt_min:.3g}")
+            if cutbacks > max_cutbacks:
+                why = f"{cutbacks - 1} consecutive cutbacks (max_cutbacks={max_cutbacks})"
+            elif dt < dt_min:
+                why = f"dt={dt:.3g} < dt_min={dt_min:.3g}"
+            else:
+                why = (f"a stall: {stall_cuts - 1} cutbacks while the load advanced only "
+                       f"{t - anchor_t:.3g} from t={anchor_t:.6g}, less than "
+                       f"stall_fraction·(t_end − t0) = {stall_dt:.3g} (stall_cutbacks="
+                       f"{stall_cutbacks}; a limit point or a singular tangent just ahead?)")
             raise SolverFailure(
                 f"load step {step + 1}: no convergence at load t={t + dt_try:.6g} "
                 f"(dt={dt_try:.3g}, {res.iterations} iterations, SNES reason {res.reason}) "
