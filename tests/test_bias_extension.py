@@ -17,6 +17,7 @@ from mpi4py import MPI
 
 from fabric_dolfinx import cli, params
 from fabric_dolfinx.scenes import bias_extension as bx
+from fabric_dolfinx.solvers import SolverFailure
 
 W, H = 0.2032, 0.4064
 D = H - W
@@ -54,7 +55,7 @@ def test_pin_jointed_reference():
     ({"length_m": 0.1}, "length_m"), ({"elongation": 0.0}, "elongation"),
     ({"elongation": 0.6}, "elongation"), ({"mesh_kind": "hex"}, "mesh_kind"),
     ({"quarter": "yes"}, "quarter"), ({"element_degree": 3}, "element_degree"),
-    ({"quadrature_degree": 0}, "quadrature_degree"), ({"form": "single-frame"}, "form"),
+    ({"quadrature_degree": 0}, "quadrature_degree"), ({"form": "orthotropic"}, "form"),
     ({"shear_reg_N_per_m": -1.0}, "shear_reg_N_per_m"), ({"after_N": 0.0}, "after_N"),
     ({"jamming_angle_deg": 95.0}, "jamming_angle_deg"), ({"stops": (0.2, 0.1)}, "stops"),
     ({"stops": (0.3,), "elongation": 0.25}, "stops"), ({"predictor": 3}, "predictor"),
@@ -190,6 +191,23 @@ def test_mesh_rotated_against_the_yarns():
     assert case.sm.info["mesh_yarn_angle_deg"] == pytest.approx(30.0, abs=0.05)
     assert math.degrees(math.atan2(case.warp0[0], case.warp0[1])) == pytest.approx(45.0, abs=1e-12)
     assert case.config_dict()["mesh_angle_deg"] == 30.0
+
+
+def test_single_frame_form_stalls_with_a_clear_failure():
+    """aligned h = 12.8 mm, P1, 1 point, jamming off, single-frame form (a plain VUMAT port): it
+    creeps to ~2 % elongation and no further; the load stepper's stall test ends the run with a
+    SolverFailure that says so, and the state is the last converged one (its rows end there)."""
+    case = bx.BiasExtension(bx.BiasConfig(jamming=False, elongation=0.15, form="single-frame",
+                                          stops=(0.05, 0.10, 0.12, 0.15)))
+    with pytest.raises(SolverFailure) as info:
+        case.solve()
+    exc = info.value
+    assert "a stall" in str(exc) and "stall_cutbacks=25" in str(exc), str(exc)
+    assert 0.005 < exc.last_good_t < 0.05                  # measured: 2.06 %
+    assert case.rows and case.rows[-1]["elongation"] == pytest.approx(exc.last_good_t, rel=1e-12)
+    last = case.rows[-1]
+    print(f"single-frame: stalled after {exc.last_good_t:.4%}, centre angle "
+          f"{last['centre_angle_deg']:.3f}° (pin-jointed {pin_jointed(exc.last_good_t):.3f}°)")
 
 
 def test_shear_regularisation_effect(jamming):

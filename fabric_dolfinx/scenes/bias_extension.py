@@ -94,7 +94,8 @@ class BiasConfig:
     Discretisation: element_degree 1 | 2 (vector Lagrange), quadrature_degree None (material
     default: 1 point on P1, 2×2 on Q1) or 1..8 (1 on Q1: reduced 1-point integration).
     Law: jamming (False: constant Ẽb = before_N), before_N, after_N [N], jamming_angle_deg,
-    transition_deg (tanh blend), shear_reg_N_per_m (G_reg [N/m]), form "total" | "incremental".
+    transition_deg (tanh blend), shear_reg_N_per_m (G_reg [N/m]), form "total" | "incremental" |
+    "single-frame" (the last for the study: it stalls at ~2 % elongation).
     Load path: elongation (final d/H), stops (elongations landed on exactly), dt0, dt_max;
     predictor: 0 none, 1 linear, 2 quadratic extrapolation (linear once points have jammed).
     Newton: stops at |R| < max(newton_atol_N, newton_force_rtol·|clamp force|) or
@@ -171,8 +172,9 @@ class BiasConfig:
         integer("element_degree", 1, 2)
         if self.quadrature_degree is not None:
             integer("quadrature_degree", 1, 8)
-        if self.form not in ("total", "incremental"):
-            raise ValueError(f"form must be 'total' or 'incremental', got {self.form!r}")
+        if self.form not in ("total", "incremental", "single-frame"):
+            raise ValueError(f"form must be 'total', 'incremental' or 'single-frame', got "
+                             f"{self.form!r}")
         integer("predictor", 0, 2)
         integer("max_it", 1, 1000)
         if self.petsc_options is not None and not isinstance(self.petsc_options, dict):
@@ -623,7 +625,7 @@ def add_arguments(p):
     p.add_argument("--after-N", type=float, default=2.0e4, help="Ẽb after jamming [N], 2e4")
     p.add_argument("--shear-reg", type=float, default=DEFAULT_SHEAR_REG_N_PER_M,
                    help=f"G_reg [N/m], default {DEFAULT_SHEAR_REG_N_PER_M}")
-    p.add_argument("--form", choices=("total", "incremental"), default="total")
+    p.add_argument("--form", choices=("total", "incremental", "single-frame"), default="total")
     p.add_argument("--elongation", type=float, default=0.25, help="final d/H, default 0.25")
     p.add_argument("--dt0", type=float, default=0.01, help="first step in d/H, default 0.01")
     p.add_argument("--dt-max", type=float, default=0.02, help="largest step in d/H, default 0.02")
@@ -723,7 +725,8 @@ STUDY = {
              if not (k == "aligned" and d == 2)]
             + [{**_STUDY_BASE, "h_m": h, "quarter": True} for h in (0.0128, 0.0064)]    # full vs quarter
             + [{**_STUDY_BASE, "h_m": h, "embed": "surface"} for h in (0.0128, 0.0064)]   # 2D vs 3D
-            + [{**_STUDY_BASE, "h_m": 0.0064, "mesh_angle_deg": a} for a in (44.0, 35.0, 30.0)],  # rotated
+            + [{**_STUDY_BASE, "h_m": 0.0064, "mesh_angle_deg": a} for a in (44.0, 35.0, 30.0)]  # rotated
+            + [{**_STUDY_BASE, "h_m": 0.0128, "form": f} for f in ("incremental", "single-frame")],
     #: the quarter model is an approximation (issue 5: the mirror planes swap warp and weft);
     #: the surface in 3D is more than an in-plane scene needs: shown, never a default
     "never_default": [{"quarter": True}, {"embed": "surface"}],
