@@ -27,13 +27,22 @@ from fabric_dolfinx.solvers import SNESProblem
 
 #: linear solvers of the Newton steps (PETSc options). Measured at 102 400 cells (session 3,
 #: 2-core VM; "phases" from PETSc's log events; solve = the Newton solve alone):
-#: - default "mumps" = LU (as the scenes): 17.6 s on 1 rank (factorisation 15.7 s), 11.2 s on 2
+#: - default "mumps" = LU (the scenes' solver before session 5): 17.6 s on 1 rank (factorisation 15.7 s), 11.2 s on 2
 #:   ranks in one quiet pair (1.58); whole process 16.3 -> 14.4 s (medians of 3 pairs, 1.13);
 #:   18.9 -> 16.1 s in a loaded session (1.17).
 #: - "mumps-ldlt" (SNESProblem(symmetric=True): the total form's tangent is symmetric): solve
 #:   10.5–10.9 s on 1 rank (Cholesky factorisations 9.4 s of it), 6.6–7.2 s on 2 ranks: speed-up
-#:   1.47–1.60; whole process 12.0 -> 8.2 s (medians, 1.45). 1.6x faster than LU on 1 rank; not the
-#:   scenes' default (NaN at a dry fabric's nearly singular start on PETSc 3.22 with 2 ranks).
+#:   1.47–1.60; whole process 12.0 -> 8.2 s (medians, 1.45). 1.6x faster than LU on 1 rank. The
+#:   scenes' default since session 5, with MUMPS's null-pivot detection (ICNTL(24) = 1), which
+#:   SNESProblem(symmetric=True) sets: without it one dry start from the exactly singular
+#:   tangent failed on PETSc 3.22 with 2 ranks. The simple-shear scene at 102 400 cells:
+#:   468.9 s serially, 322.9 s on 2 ranks (1.45; LU 613.6 / 432.8 s, 1.42, in another hour).
+#: - Work per rank (MUMPS RINFO(3), LU, 40 000 cells): 1.38e9 and 1.39e9 flops on the 2 ranks,
+#:   2.77e9 in all, against 3.19e9 on 1 rank: balanced, and 13 % less in all than serially, so
+#:   each rank has 43 % of the serial work; the 2-rank factorisation still runs at ~1.4x, not
+#:   the 2.3x of the flop count (or 1.9x with the 1.2x slowdown of two concurrent copies): most
+#:   likely MUMPS's parallel overhead (fronts split between the ranks, their messages; not
+#:   measured), not the balance.
 #: - With OpenBLAS instead of Debian's default reference BLAS (apt-get install libopenblas0-serial,
 #:   or LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/openblas-serial): LDLᵀ solve 4.9–5.1 s on 1 rank,
 #:   3.2–3.3 s on 2 (1.47–1.58); whole process 5.85 -> 4.02 s (medians, 1.45). LU: 6.7 s on 1 rank.

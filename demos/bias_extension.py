@@ -66,7 +66,9 @@ bcs = [fix_component(V, facet_dofs(V, ft, tags["bottom_clamp"], c), c)[0] for c 
 bcs.append(fix_component(V, facet_dofs(V, ft, tags["top_clamp"], 0), 0)[0])
 bc_pull, pull = fix_component(V, facet_dofs(V, ft, tags["top_clamp"], 1), 1)
 bcs.append(bc_pull)
-problem = SNESProblem(R, u, bcs, mat.tangent(R), force_scale_N=fabric.warp_rigidity_N)
+# The total form's tangent is symmetric (the stress derives from a potential): MUMPS LDLᵀ.
+problem = SNESProblem(R, u, bcs, mat.tangent(R), force_scale_N=fabric.warp_rigidity_N,
+                      symmetric=mat.tangent_is_symmetric)
 
 # ## What we measure: the centre yarn angle and the clamp force
 #

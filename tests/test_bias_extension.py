@@ -62,6 +62,7 @@ def test_pin_jointed_reference():
     ({"h_m": float("nan")}, "h_m"), ({"centre_radius_m": 0.2}, "centre_radius_m"),
     ({"embed": "volume"}, "embed"), ({"mesh_angle_deg": 5.0}, "mesh_angle_deg"),
     ({"mesh_angle_deg": 30.0, "mesh_kind": "axis-quad"}, "mesh_angle_deg"),
+    ({"linear_solver": "cholesky"}, "linear_solver"),
 ])
 def test_bad_configuration(monkeypatch, kw, word):
     import gmsh
@@ -191,6 +192,19 @@ def test_mesh_rotated_against_the_yarns():
     assert case.sm.info["mesh_yarn_angle_deg"] == pytest.approx(30.0, abs=0.05)
     assert math.degrees(math.atan2(case.warp0[0], case.warp0[1])) == pytest.approx(45.0, abs=1e-12)
     assert case.config_dict()["mesh_angle_deg"] == 30.0
+
+
+def test_ldlt_default_gives_the_lu_answer(jamming):
+    """aligned h = 12.8 mm, P1, 1 point, jamming law, to 15 %: the default linear solver is MUMPS
+    LDLᵀ (symmetric tangent of the total form); LU gives the same steps, iterations and answers."""
+    assert jamming.problem.linear_solver == "preonly/cholesky (mumps)"
+    lu = run(linear_solver="lu", elongation=0.15, stops=(0.05, 0.10, 0.12, 0.15))
+    assert lu.problem.linear_solver == "preonly/lu (mumps)"
+    rows = [r for r in jamming.rows if r["elongation"] <= 0.15 + 1e-12]
+    assert [r["iterations"] for r in rows] == [r["iterations"] for r in lu.rows]
+    for a, b in zip(rows, lu.rows):
+        assert a["centre_angle_deg"] == pytest.approx(b["centre_angle_deg"], abs=1e-9)
+        assert a["clamp_force_N"] == pytest.approx(b["clamp_force_N"], rel=1e-7, abs=1e-9)
 
 
 def test_single_frame_form_stalls_with_a_clear_failure():

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from mpi4py import MPI
+from petsc4py import PETSc
 
 from fabric_dolfinx import compat, params as P
 from fabric_dolfinx.scenes import pure_shear, registry, simple_shear
@@ -409,6 +410,32 @@ def test_scene_outputs(outdir, kind):
     if kind == "pure":                       # outputs in the paper frame: UR on the diagonal
         ur = step["corner_displacements_m"]["upper_right"]
         assert ur[0] == pytest.approx(ur[1], abs=1e-12) and ur[0] > 0.0
+
+
+@pytest.mark.skipif(not PETSc.Sys.hasExternalPackage("mumps"), reason="PETSc without MUMPS")
+@pytest.mark.parametrize("kind", ["simple", "pure"])
+def test_ldlt_default_gives_the_lu_answer(kind):
+    """The scenes' default linear solver is MUMPS LDLᵀ (the total form's tangent is symmetric),
+    with null-pivot detection; LU (linear_solver="lu") gives the same path and states, and the
+    incremental form (not symmetric) and the orthotropic law fall back to LU."""
+    ldlt, lu = shear_run(kind, **FORCE), shear_run(kind, linear_solver="lu", **FORCE)
+    assert ldlt.problem.linear_solver == "preonly/cholesky (mumps)"
+    assert lu.problem.linear_solver == "preonly/lu (mumps)"
+    assert ldlt.problem.snes.getKSP().getPC().getFactorMatrix().getMumpsIcntl(24) == 1
+    assert [s["iterations"] for s in ldlt.steps] == [s["iterations"] for s in lu.steps]
+    # the two factorisations round differently; Newton's tolerance (|R| < 1e-10·force scale)
+    # fixes the states to ~1e-9° near the soft orthogonal start
+    d_angle = max(abs(a["centre_yarn_angle_deg"] - b["centre_yarn_angle_deg"])
+                  for a, b in zip(ldlt.steps, lu.steps))
+    d_disp = max(abs(a["conjugate_displacement_m"] - b["conjugate_displacement_m"])
+                 for a, b in zip(ldlt.steps, lu.steps)) / L
+    print(f"{kind} shear, LDLᵀ vs LU: centre angle {d_angle:.2e} deg, conjugate displacement "
+          f"{d_disp:.2e} L")
+    assert d_angle < 1e-7 and d_disp < 1e-9
+    inc = shear_run(kind, form="incremental", **FORCE)
+    assert inc.problem.linear_solver == "preonly/lu (mumps)"
+    with pytest.raises(ValueError, match="linear_solver"):
+        ShearConfig(linear_solver="cholesky").validate()
 
 
 def test_scene_outputs_p2(outdir):

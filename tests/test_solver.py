@@ -293,6 +293,8 @@ def test_symmetric_problem_uses_ldlt_and_gives_the_lu_answer(comm):
     ra, rb = ldlt.problem.solve(), lu.problem.solve()
     assert ra.converged and ldlt.error(1.3) < TOL_U
     assert ra.iterations == rb.iterations
+    factor = ldlt.problem.snes.getKSP().getPC().getFactorMatrix()
+    assert factor.getMumpsIcntl(24) == 1                # null-pivot detection on with LDLᵀ
     assert ldlt.force() == pytest.approx(lu.force(), rel=1e-10)
     with pytest.raises(ValueError, match="symmetric"):
         Square(comm, symmetric="yes")

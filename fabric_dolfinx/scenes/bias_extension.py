@@ -41,7 +41,7 @@ from mpi4py import MPI
 
 from .. import compat, meshing, params as P, post
 from ..material import FabricMaterial
-from ..solvers import SNESProblem, solve_load_path
+from ..solvers import LINEAR_SOLVERS, SNESProblem, solve_load_path
 from .common import ReactionForce, facet_dofs, fix_component, hold_out_of_plane
 
 NAME = "bias-extension"
@@ -99,7 +99,9 @@ class BiasConfig:
     Load path: elongation (final d/H), stops (elongations landed on exactly), dt0, dt_max;
     predictor: 0 none, 1 linear, 2 quadratic extrapolation (linear once points have jammed).
     Newton: stops at |R| < max(newton_atol_N, newton_force_rtol·|clamp force|) or
-    |R| < newton_rtol·|R0|, at most max_it iterations; petsc_options passed to SNES.
+    |R| < newton_rtol·|R0|, at most max_it iterations; petsc_options passed to SNES;
+    linear_solver "ldlt" (default: MUMPS LDLᵀ for the symmetric tangent of the total form, LU for
+    the other forms) or "lu".
     """
     width_m: float = 0.2032
     length_m: float = 0.4064
@@ -128,6 +130,7 @@ class BiasConfig:
     newton_force_rtol: float = 1e-4
     max_it: int = 25
     petsc_options: Optional[dict] = None
+    linear_solver: str = "ldlt"
 
     def validate(self) -> "BiasConfig":
         """ValueError naming the bad field and its allowed range (before any work)."""
@@ -177,6 +180,9 @@ class BiasConfig:
                              f"{self.form!r}")
         integer("predictor", 0, 2)
         integer("max_it", 1, 1000)
+        if self.linear_solver not in LINEAR_SOLVERS:
+            raise ValueError(f"linear_solver must be one of {LINEAR_SOLVERS}, got "
+                             f"{self.linear_solver!r}")
         if self.petsc_options is not None and not isinstance(self.petsc_options, dict):
             raise ValueError(f"petsc_options must be None or a dict, got {self.petsc_options!r}")
         try:
@@ -252,7 +258,9 @@ class BiasExtension:
                                    force_scale_N=self.fab.warp_rigidity_N,
                                    rtol_abs=cfg.newton_atol_N / self.fab.warp_rigidity_N,
                                    rtol=cfg.newton_rtol, max_it=cfg.max_it,
-                                   petsc_options=cfg.petsc_options)
+                                   petsc_options=cfg.petsc_options,
+                                   symmetric=(cfg.linear_solver == "ldlt"
+                                              and mat.tangent_is_symmetric))
         self._force = ReactionForce(mat, V, ft, top, 1)
 
         # ---- measurements (forms and expressions compiled once)
@@ -626,6 +634,9 @@ def add_arguments(p):
     p.add_argument("--shear-reg", type=float, default=DEFAULT_SHEAR_REG_N_PER_M,
                    help=f"G_reg [N/m], default {DEFAULT_SHEAR_REG_N_PER_M}")
     p.add_argument("--form", choices=("total", "incremental", "single-frame"), default="total")
+    p.add_argument("--linear-solver", choices=LINEAR_SOLVERS, default="ldlt",
+                   help="ldlt (default): MUMPS LDLᵀ for the symmetric tangent of the total form, "
+                        "LU for the other forms; lu: LU always")
     p.add_argument("--elongation", type=float, default=0.25, help="final d/H, default 0.25")
     p.add_argument("--dt0", type=float, default=0.01, help="first step in d/H, default 0.01")
     p.add_argument("--dt-max", type=float, default=0.02, help="largest step in d/H, default 0.02")
@@ -641,7 +652,7 @@ def config_from_args(args) -> BiasConfig:
                       jamming=not args.no_jamming, jamming_angle_deg=args.jamming_angle_deg,
                       after_N=args.after_N, shear_reg_N_per_m=args.shear_reg, form=args.form,
                       elongation=e, stops=tuple(s for s in DEFAULT_STOPS if s < e) + (e,),
-                      dt0=args.dt0, dt_max=args.dt_max)
+                      dt0=args.dt0, dt_max=args.dt_max, linear_solver=args.linear_solver)
 
 
 def simulate(cfg: BiasConfig, out: Path, log=None, comm=MPI.COMM_WORLD) -> dict:

@@ -40,7 +40,7 @@ from petsc4py import PETSc
 
 from .. import compat, law, meshing, params as P, post
 from ..material import FORMS, FabricMaterial, OrthotropicMaterial
-from ..solvers import SNESProblem, SolverFailure, solve_load_path
+from ..solvers import LINEAR_SOLVERS, SNESProblem, SolverFailure, solve_load_path
 from .common import hold_out_of_plane
 
 LAWS = ("non-orthogonal", "orthotropic")
@@ -119,6 +119,8 @@ class ShearConfig:
     steps: initial number of load steps (dt0 = 1/steps); fixed_steps: never grow the step.
     ramp: "angle" (default; load/displacement steps even in the trellis angle — the remedy of the
         soft orthogonal start) or "linear" (load or Δ proportional to t: for measuring the remedy).
+    linear_solver: "ldlt" (default: MUMPS LDLᵀ where the tangent is symmetric — the total form —
+        LU otherwise) or "lu".
     """
     law: str = "non-orthogonal"
     form: str = "total"
@@ -144,6 +146,7 @@ class ShearConfig:
     rtol_abs: float = 1e-10
     max_it: int = 50
     snes_options: tuple = ()
+    linear_solver: str = "ldlt"
 
     def replace(self, **changes) -> "ShearConfig":
         return dataclasses.replace(self, **changes)
@@ -171,6 +174,7 @@ class ShearConfig:
         choice("control", self.control, CONTROLS)
         choice("ramp", self.ramp, RAMPS)
         choice("embed", self.embed, EMBEDS)
+        choice("linear_solver", self.linear_solver, LINEAR_SOLVERS)
         if self.embed == "surface" and self.law != "non-orthogonal":
             raise ValueError("embed='surface' is for law='non-orthogonal' (the orthotropic "
                              "reference is a 2D material); use embed='plane'")
@@ -324,9 +328,10 @@ class ShearRun:
         if cfg.control == "displacement":
             opts["snes_force_iteration"] = True
         opts.update(dict(cfg.snes_options))
+        symmetric = cfg.linear_solver == "ldlt" and getattr(self.mat, "tangent_is_symmetric", False)
         self.problem = SNESProblem(self.residual, u, self.bcs, self.mat.tangent(self.residual),
                                    force_scale_N=force_scale, petsc_options=opts,
-                                   rtol_abs=cfg.rtol_abs, max_it=cfg.max_it)
+                                   rtol_abs=cfg.rtol_abs, max_it=cfg.max_it, symmetric=symmetric)
         # the load pattern as a vector (Dirichlet rows zero): Δ = f·u / (κL)
         self.f = dolfinx.fem.petsc.assemble_vector(compat.form(pattern))
         self.f.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
@@ -715,6 +720,9 @@ def add_common_arguments(p):
     p.add_argument("--max-it", type=int, default=50, help="Newton iterations per attempt (default 50)")
     p.add_argument("--quadrature-degree", type=int, default=None,
                    help="default: 2x2 Gauss on quads, 1 point on triangles")
+    p.add_argument("--linear-solver", choices=LINEAR_SOLVERS, default="ldlt",
+                   help="ldlt (default): MUMPS LDLᵀ for the symmetric tangent of the total form, "
+                        "LU for the others; lu: LU always")
     p.add_argument("--snes-option", nargs=2, action="append", default=[], metavar=("KEY", "VALUE"),
                    help="PETSc SNES option without prefix, e.g. --snes-option snes_monitor ''")
 
@@ -731,6 +739,7 @@ def config_from_args(args) -> ShearConfig:
                        steps=args.steps, fixed_steps=args.fixed_steps, ramp=args.ramp,
                        max_cutbacks=args.max_cutbacks, max_it=args.max_it,
                        quadrature_degree=args.quadrature_degree, degree=args.degree,
+                       linear_solver=args.linear_solver,
                        snes_options=tuple((k, None if v == "" else v) for k, v in args.snes_option))
 
 

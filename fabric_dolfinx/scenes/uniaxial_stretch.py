@@ -15,7 +15,7 @@ import dolfinx
 
 from .. import compat, meshing, params as P, post
 from ..material import FabricMaterial
-from ..solvers import SNESProblem, solve_load_path
+from ..solvers import LINEAR_SOLVERS, SNESProblem, solve_load_path
 from .common import ReactionForce, facet_dofs, fix_component, hold_out_of_plane, point_dofs
 
 NAME = "uniaxial-stretch"
@@ -34,6 +34,9 @@ def add_arguments(p):
                    help="implicit: Newton (SNES) on the displacement-controlled path (default); "
                         "explicit: central differences with damping under the closed-form edge "
                         "force (dynamic relaxation; needs --cell triangle, embeds the sheet in 3D)")
+    p.add_argument("--linear-solver", choices=LINEAR_SOLVERS, default="ldlt",
+                   help="implicit solver's linear solves: ldlt (default; MUMPS LDLᵀ for the "
+                        "symmetric tangent of the total form, LU for the other forms) or lu")
     p.add_argument("--embed", choices=["plane", "surface"], default="plane",
                    help="plane: 2D mesh (gdim 2, the default); surface: the same sheet as a surface "
                         "mesh in 3D (gdim 3, the law's surface form, u_z held at 0)")
@@ -75,8 +78,8 @@ def run(args, out, log):
     bcs = [bc_left, bc_right, bc_corner]
     if surface:
         bcs.append(hold_out_of_plane(V))
-    problem = SNESProblem(R, u, bcs, mat.tangent(R),
-                          force_scale_N=fab.warp_rigidity_N)
+    problem = SNESProblem(R, u, bcs, mat.tangent(R), force_scale_N=fab.warp_rigidity_N,
+                          symmetric=args.linear_solver == "ldlt" and mat.tangent_is_symmetric)
     force = ReactionForce(mat, V, ft, tags["right"], 0)
     steps = []
 
@@ -121,7 +124,8 @@ def run(args, out, log):
     return {"config": {"stretch": args.stretch, "side_m": L, "n": args.n, "cell": args.cell,
                        "form": args.form, "quadrature_degree": mat.qmap.degree,
                        "embed": args.embed, "gdim": gdim,
-                       "element": "P1/Q1 vector Lagrange", "params": fab.as_dict()},
+                       "element": "P1/Q1 vector Lagrange", "params": fab.as_dict(),
+                       "linear_solver": problem.linear_solver},
             "steps": steps,
             "final": {"edge_force_N": final["edge_force_N"], "closed_form_N": final["closed_form_N"],
                       "relative_error": rel_err},

@@ -1,7 +1,7 @@
 """Solvers: quasi-static SNES with load stepping; explicit central-difference dynamics."""
-from .quasistatic import (NewtonResult, SNESProblem, SolverFailure, reason_text,
-                          solve_load_path)
+from .quasistatic import (LINEAR_SOLVERS, NewtonResult, SNESProblem, SolverFailure,
+                          reason_text, solve_load_path)
 from .explicit import EnergyRecord, ExplicitDynamics, ExplicitInstability, ToolContact
 
-__all__ = ["EnergyRecord", "ExplicitDynamics", "ExplicitInstability", "ToolContact",
+__all__ = ["LINEAR_SOLVERS", "EnergyRecord", "ExplicitDynamics", "ExplicitInstability", "ToolContact",
            "NewtonResult", "SNESProblem", "SolverFailure", "reason_text", "solve_load_path"]

@@ -25,6 +25,11 @@ for _name, _val in vars(PETSc.SNES.ConvergedReason).items():
 _PREFIXES = itertools.count()
 
 
+#: linear solvers a scene can ask for: "ldlt" (MUMPS LDLᵀ when the tangent is symmetric — the
+#: total form — else LU) or "lu"
+LINEAR_SOLVERS = ("ldlt", "lu")
+
+
 def reason_text(reason: int) -> str:
     """Name of a SNES converged reason code, e.g. -5 -> 'DIVERGED_MAX_IT'."""
     return _REASONS.get(int(reason), f"UNKNOWN({int(reason)})")
@@ -70,9 +75,10 @@ class SNESProblem:
     "snes_linesearch_type": "bt"}); they override the defaults: newtonls with basic line search,
     direct LU (MUMPS if PETSc has it); with ``symmetric=True`` (a symmetric tangent, e.g.
     ``FabricMaterial.tangent_is_symmetric``) and MUMPS, LDLᵀ instead (Cholesky with pivoting,
-    indefinite tangents allowed): about 1.6x faster factorisations at 100k cells. Opt-in: the
-    scenes keep LU, since on PETSc 3.22 (Debian 13) with 2 ranks LDLᵀ returns NaN at the
-    nearly singular start of a dry fabric (E_M = 0, small G_reg), where LU converges.
+    indefinite tangents allowed; about 1.6x faster factorisations at 100k cells) with MUMPS's
+    null-pivot detection on (ICNTL(24) = 1): without it, a dry fabric (E_M = 0, G_reg = 0) started
+    from the exactly singular tangent in displacement control failed on 2 ranks with PETSc 3.22
+    (huge first Newton steps, then a NaN residual), where LU and LDLᵀ with ICNTL(24) pass.
     Stopping: |F| < rtol |F0|, or |F| < atol = rtol_abs * force_scale_N [N] (force_scale_N: a
     characteristic force of the problem, e.g. the yarn rigidity), or after max_it iterations
     (diverged); stol (step norm) 0 by default.
@@ -115,6 +121,7 @@ class SNESProblem:
             opts["pc_factor_mat_solver_type"] = "mumps"
             if symmetric:
                 opts["pc_type"] = "cholesky"
+                opts["mat_mumps_icntl_24"] = 1      # null-pivot detection (see the docstring)
         elif self.comm.size > 1 and PETSc.Sys.hasExternalPackage("superlu_dist"):
             opts["pc_factor_mat_solver_type"] = "superlu_dist"
         for k, v in (petsc_options or {}).items():
