@@ -77,8 +77,8 @@ from fabric_dolfinx.solvers import SNESProblem
 #:   LU), but GMRES does not converge in 1000 iterations — the trellis mechanism's near-zero
 #:   modes are global and need a coarse space.
 #: Energies agree between rank counts to 13 digits in every run.
-SOLVERS = {"mumps": {},                  # LU, as the scenes
-           "mumps-ldlt": {},             # LDLᵀ (SNESProblem(symmetric=True)) for the total form
+SOLVERS = {"mumps": {},                  # LU (the scenes before session 5)
+           "mumps-ldlt": {},             # LDLᵀ (SNESProblem(symmetric=True)), as the scenes
            "mumps-blr": {"mat_mumps_icntl_35": 1, "mat_mumps_cntl_7": 1e-12},
            "mumps-verbose": {"mat_mumps_icntl_4": 2},
            "mumps-metis": {"mat_mumps_icntl_7": 5},
@@ -102,8 +102,8 @@ def main():
     ap.add_argument("--n", type=int, default=320, help="cells per side (320: 102400 cells)")
     ap.add_argument("--form", default="total", choices=["total", "incremental"])
     ap.add_argument("--solver", default="mumps", choices=sorted(SOLVERS),
-                    help="linear solver of each Newton step (default mumps: direct LU, as in "
-                         "the scenes; mumps-ldlt: LDLᵀ for the symmetric total form)")
+                    help="linear solver of each Newton step (default mumps: direct LU; "
+                         "mumps-ldlt: LDLᵀ for the symmetric total form, as the scenes)")
     ap.add_argument("--icntl", nargs="*", default=[], metavar="K=V",
                     help="extra MUMPS integer controls, e.g. --icntl 7=5 13=1")
     ap.add_argument("--ceiling", action="store_true",
