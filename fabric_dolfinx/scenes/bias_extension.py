@@ -681,7 +681,8 @@ def simulate(cfg: BiasConfig, out: Path, log=None, comm=MPI.COMM_WORLD) -> dict:
 
     t_solve = time.perf_counter()
     try:
-        rows = case.solve(on_stop=on_stop)
+        # one line per load step (d/H as the load t), so that long runs show their progress
+        rows = case.solve(log=(lambda m: say(f"  {m}")) if log else None, on_stop=on_stop)
     finally:
         xf.close()
     solve_time = time.perf_counter() - t_solve
