@@ -42,7 +42,8 @@ from mpi4py import MPI
 from .. import compat, meshing, params as P, post
 from ..material import FabricMaterial
 from ..solvers import LINEAR_SOLVERS, SNESProblem, solve_load_path
-from .common import ReactionForce, facet_dofs, fix_component, hold_out_of_plane
+from .common import (ReactionForce, add_linear_solver_argument, facet_dofs, fix_component,
+                     hold_out_of_plane, symmetric_solve)
 
 NAME = "bias-extension"
 SUMMARY = "bias extension of the dry preform: centre yarn angle vs elongation, jamming, zones"
@@ -259,8 +260,7 @@ class BiasExtension:
                                    rtol_abs=cfg.newton_atol_N / self.fab.warp_rigidity_N,
                                    rtol=cfg.newton_rtol, max_it=cfg.max_it,
                                    petsc_options=cfg.petsc_options,
-                                   symmetric=(cfg.linear_solver == "ldlt"
-                                              and mat.tangent_is_symmetric))
+                                   symmetric=symmetric_solve(cfg.linear_solver, mat))
         self._force = ReactionForce(mat, V, ft, top, 1)
 
         # ---- measurements (forms and expressions compiled once)
@@ -634,9 +634,7 @@ def add_arguments(p):
     p.add_argument("--shear-reg", type=float, default=DEFAULT_SHEAR_REG_N_PER_M,
                    help=f"G_reg [N/m], default {DEFAULT_SHEAR_REG_N_PER_M}")
     p.add_argument("--form", choices=("total", "incremental", "single-frame"), default="total")
-    p.add_argument("--linear-solver", choices=LINEAR_SOLVERS, default="ldlt",
-                   help="ldlt (default): MUMPS LDLᵀ for the symmetric tangent of the total form, "
-                        "LU for the other forms; lu: LU always")
+    add_linear_solver_argument(p)
     p.add_argument("--elongation", type=float, default=0.25, help="final d/H, default 0.25")
     p.add_argument("--dt0", type=float, default=0.01, help="first step in d/H, default 0.01")
     p.add_argument("--dt-max", type=float, default=0.02, help="largest step in d/H, default 0.02")

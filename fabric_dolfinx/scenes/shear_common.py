@@ -41,7 +41,7 @@ from petsc4py import PETSc
 from .. import compat, law, meshing, params as P, post
 from ..material import FORMS, FabricMaterial, OrthotropicMaterial
 from ..solvers import LINEAR_SOLVERS, SNESProblem, SolverFailure, solve_load_path
-from .common import hold_out_of_plane
+from .common import add_linear_solver_argument, hold_out_of_plane, symmetric_solve
 
 LAWS = ("non-orthogonal", "orthotropic")
 CONTROLS = ("force", "displacement")
@@ -328,10 +328,10 @@ class ShearRun:
         if cfg.control == "displacement":
             opts["snes_force_iteration"] = True
         opts.update(dict(cfg.snes_options))
-        symmetric = cfg.linear_solver == "ldlt" and getattr(self.mat, "tangent_is_symmetric", False)
         self.problem = SNESProblem(self.residual, u, self.bcs, self.mat.tangent(self.residual),
                                    force_scale_N=force_scale, petsc_options=opts,
-                                   rtol_abs=cfg.rtol_abs, max_it=cfg.max_it, symmetric=symmetric)
+                                   rtol_abs=cfg.rtol_abs, max_it=cfg.max_it,
+                                   symmetric=symmetric_solve(cfg.linear_solver, self.mat))
         # the load pattern as a vector (Dirichlet rows zero): Δ = f·u / (κL)
         self.f = dolfinx.fem.petsc.assemble_vector(compat.form(pattern))
         self.f.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
@@ -720,9 +720,7 @@ def add_common_arguments(p):
     p.add_argument("--max-it", type=int, default=50, help="Newton iterations per attempt (default 50)")
     p.add_argument("--quadrature-degree", type=int, default=None,
                    help="default: 2x2 Gauss on quads, 1 point on triangles")
-    p.add_argument("--linear-solver", choices=LINEAR_SOLVERS, default="ldlt",
-                   help="ldlt (default): MUMPS LDLᵀ for the symmetric tangent of the total form, "
-                        "LU for the others; lu: LU always")
+    add_linear_solver_argument(p)
     p.add_argument("--snes-option", nargs=2, action="append", default=[], metavar=("KEY", "VALUE"),
                    help="PETSc SNES option without prefix, e.g. --snes-option snes_monitor ''")
 

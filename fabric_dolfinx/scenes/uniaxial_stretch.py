@@ -15,8 +15,9 @@ import dolfinx
 
 from .. import compat, meshing, params as P, post
 from ..material import FabricMaterial
-from ..solvers import LINEAR_SOLVERS, SNESProblem, solve_load_path
-from .common import ReactionForce, facet_dofs, fix_component, hold_out_of_plane, point_dofs
+from ..solvers import SNESProblem, solve_load_path
+from .common import (ReactionForce, add_linear_solver_argument, facet_dofs, fix_component,
+                     hold_out_of_plane, point_dofs, symmetric_solve)
 
 NAME = "uniaxial-stretch"
 SUMMARY = "square sheet stretched along the warp; FE edge force vs the closed form"
@@ -34,9 +35,7 @@ def add_arguments(p):
                    help="implicit: Newton (SNES) on the displacement-controlled path (default); "
                         "explicit: central differences with damping under the closed-form edge "
                         "force (dynamic relaxation; needs --cell triangle, embeds the sheet in 3D)")
-    p.add_argument("--linear-solver", choices=LINEAR_SOLVERS, default="ldlt",
-                   help="implicit solver's linear solves: ldlt (default; MUMPS LDLᵀ for the "
-                        "symmetric tangent of the total form, LU for the other forms) or lu")
+    add_linear_solver_argument(p)
     p.add_argument("--embed", choices=["plane", "surface"], default="plane",
                    help="plane: 2D mesh (gdim 2, the default); surface: the same sheet as a surface "
                         "mesh in 3D (gdim 3, the law's surface form, u_z held at 0)")
@@ -79,7 +78,7 @@ def run(args, out, log):
     if surface:
         bcs.append(hold_out_of_plane(V))
     problem = SNESProblem(R, u, bcs, mat.tangent(R), force_scale_N=fab.warp_rigidity_N,
-                          symmetric=args.linear_solver == "ldlt" and mat.tangent_is_symmetric)
+                          symmetric=symmetric_solve(args.linear_solver, mat))
     force = ReactionForce(mat, V, ft, tags["right"], 0)
     steps = []
 

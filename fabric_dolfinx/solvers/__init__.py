@@ -3,5 +3,5 @@ from .quasistatic import (LINEAR_SOLVERS, NewtonResult, SNESProblem, SolverFailu
                           reason_text, solve_load_path)
 from .explicit import EnergyRecord, ExplicitDynamics, ExplicitInstability, ToolContact
 
-__all__ = ["LINEAR_SOLVERS", "EnergyRecord", "ExplicitDynamics", "ExplicitInstability", "ToolContact",
-           "NewtonResult", "SNESProblem", "SolverFailure", "reason_text", "solve_load_path"]
+__all__ = ["LINEAR_SOLVERS", "EnergyRecord", "ExplicitDynamics", "ExplicitInstability",
+           "ToolContact", "NewtonResult", "SNESProblem", "SolverFailure", "reason_text", "solve_load_path"]
