@@ -37,6 +37,10 @@ from fabric_dolfinx.solvers import SNESProblem
 #:   SNESProblem(symmetric=True) sets: without it one dry start from the exactly singular
 #:   tangent failed on PETSc 3.22 with 2 ranks. The simple-shear scene at 102 400 cells:
 #:   468.9 s serially, 322.9 s on 2 ranks (1.45; LU 613.6 / 432.8 s, 1.42, in another hour).
+#:   This benchmark an hour later (farm-bench, 3 alternating pairs, whole process): 15.1 s on 1
+#:   rank, 12.7 s on 2 (1.19; factorisations 10.6–11.7 s against 8.8–10.5 s), ICNTL(24) on or
+#:   off alike (8.8–9.5 s), while two concurrent serial copies took 15.0–17.5 s against
+#:   12.6–14.1 s for one: the 2-rank factorisation is the part that varies most with the hour.
 #: - Work per rank (MUMPS RINFO(3), LU, 40 000 cells): 1.38e9 and 1.39e9 flops on the 2 ranks,
 #:   2.77e9 in all, against 3.19e9 on 1 rank: balanced, and 13 % less in all than serially, so
 #:   each rank has 43 % of the serial work; the 2-rank factorisation still runs at ~1.4x, not
