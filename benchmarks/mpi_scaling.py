@@ -46,7 +46,10 @@ from fabric_dolfinx.solvers import SNESProblem
 #:   each rank has 43 % of the serial work; the 2-rank factorisation still runs at ~1.4x, not
 #:   the 2.3x of the flop count (or 1.9x with the 1.2x slowdown of two concurrent copies): most
 #:   likely MUMPS's parallel overhead (fronts split between the ranks, their messages; not
-#:   measured), not the balance.
+#:   measured), not the balance. MUMPS's own timers (--icntl 4=2), LDLᵀ at 102 400 cells, same
+#:   hour: 1 rank 2.8–3.3 s per factorisation of 5.5e9 flops (1.9 Gflop/s); 2 ranks 2.2–2.3 s
+#:   for 2.7e9 flops each (1.2 Gflop/s a rank): 65 % of the serial rate per rank, of which
+#:   two concurrent copies' contention (1/1.2) explains 83 %.
 #: - With OpenBLAS instead of Debian's default reference BLAS (apt-get install libopenblas0-serial,
 #:   or LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/openblas-serial): LDLᵀ solve 4.9–5.1 s on 1 rank,
 #:   3.2–3.3 s on 2 (1.47–1.58); whole process 5.85 -> 4.02 s (medians, 1.45). LU: 6.7 s on 1 rank.
