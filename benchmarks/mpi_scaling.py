@@ -48,8 +48,8 @@ from fabric_dolfinx.solvers import SNESProblem
 #:   likely MUMPS's parallel overhead (fronts split between the ranks, their messages; not
 #:   measured), not the balance. MUMPS's own timers (--icntl 4=2), LDLᵀ at 102 400 cells, same
 #:   hour: 1 rank 2.8–3.3 s per factorisation of 5.5e9 flops (1.9 Gflop/s); 2 ranks 2.2–2.3 s
-#:   for 2.7e9 flops each (1.2 Gflop/s a rank): 65 % of the serial rate per rank, of which
-#:   two concurrent copies' contention (1/1.2) explains 83 %.
+#:   for 2.7e9 flops each (1.2 Gflop/s a rank): 0.65 of the serial rate per rank = 0.83 (the
+#:   contention of two concurrent copies, 1/1.2) x 0.78 (MUMPS's parallel overhead).
 #: - With OpenBLAS instead of Debian's default reference BLAS (apt-get install libopenblas0-serial,
 #:   or LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/openblas-serial): LDLᵀ solve 4.9–5.1 s on 1 rank,
 #:   3.2–3.3 s on 2 (1.47–1.58); whole process 5.85 -> 4.02 s (medians, 1.45). LU: 6.7 s on 1 rank.
