@@ -434,6 +434,8 @@ def test_ldlt_default_gives_the_lu_answer(kind):
     assert d_angle < 1e-7 and d_disp < 1e-9
     inc = shear_run(kind, form="incremental", **FORCE)
     assert inc.problem.linear_solver == "preonly/lu (mumps)"
+    ortho = ShearRun(SCENES[kind], ShearConfig(law="orthotropic", **FORCE), MPI.COMM_WORLD)
+    assert ortho.problem.linear_solver == "preonly/lu (mumps)"      # not solved: set-up only
     with pytest.raises(ValueError, match="linear_solver"):
         ShearConfig(linear_solver="cholesky").validate()
 

@@ -197,16 +197,17 @@ def test_stall_towards_a_wall_fails_cleanly(comm):
     step past it fails, so the stepper creeps towards t* (Zeno) and its consecutive-cutback count
     keeps resetting. Without the stall test this never ends; with it the run stops after
     stall_cutbacks cutbacks within stall_fraction of the span, in a state converged below t*."""
-    sq = Square(comm)
     t_wall = 0.3
-    loads = []
 
-    def set_load(t):
-        loads.append(t)
-        sq.set_stretch(1.0 + 0.4 * t if t < t_wall else -0.5)
+    def walled(sq, loads):
+        def set_load(t):
+            loads.append(t)
+            sq.set_stretch(1.0 + 0.4 * t if t < t_wall else -0.5)
+        return set_load
 
+    sq, loads = Square(comm), []
     with pytest.raises(SolverFailure) as info:
-        solve_load_path(sq.problem, set_load, 1.0, 0.2, max_cutbacks=6, stall_cutbacks=8,
+        solve_load_path(sq.problem, walled(sq, loads), 1.0, 0.2, max_cutbacks=6, stall_cutbacks=8,
                         stall_fraction=0.01, quiet=True)
     exc = info.value
     msg = str(exc)
@@ -215,19 +216,12 @@ def test_stall_towards_a_wall_fails_cleanly(comm):
     assert exc.history[-1]["t"] == exc.last_good_t
     assert loads[-1] == exc.last_good_t                         # load restored with the state
     assert sq.error(1.0 + 0.4 * exc.last_good_t) < TOL_U
-    # every failed attempt before the stop either lay past the wall or was the step that stalled
-    assert len(loads) < 40
+    assert len(loads) < 40                                      # attempts in all (measured 22)
     # switched off, the same creep runs into dt_min instead (here 1e-6: many more attempts)
-    sq2 = Square(comm)
-    n2 = []
-
-    def set_load2(t):
-        n2.append(t)
-        sq2.set_stretch(1.0 + 0.4 * t if t < t_wall else -0.5)
-
+    sq2, n2 = Square(comm), []
     with pytest.raises(SolverFailure, match="dt_min"):
-        solve_load_path(sq2.problem, set_load2, 1.0, 0.2, max_cutbacks=6, stall_cutbacks=None,
-                        dt_min=1e-6, quiet=True)
+        solve_load_path(sq2.problem, walled(sq2, n2), 1.0, 0.2, max_cutbacks=6,
+                        stall_cutbacks=None, dt_min=1e-6, quiet=True)
     assert len(n2) > len(loads)
 
 
