@@ -60,6 +60,12 @@ from fabric_dolfinx.solvers import SNESProblem
 #:   mat_mumps_* options never reached MUMPS — SNESProblem dropped them before the first
 #:   factorisation; the earlier "PT-Scotch 1.22" was plain MUMPS. Fixed and tested.)
 #: - SuperLU_DIST: 21.7 -> 16.7 s (1.30, session 2).
+#: - PETSc's own orderings handed to MUMPS (session 6, 25 600 cells, serial): with LDLᵀ
+#:   -pc_factor_mat_ordering_type nd/qmd is ignored (MUMPS still reports PORD, ICNTL(7) = 4);
+#:   with LU, nd reaches MUMPS as a given ordering (ICNTL(7) = 1) and the factorisation takes
+#:   67 s against 0.9 s with PORD (1 GB against 89 MB). -mat_mumps_icntl_7 1 itself is refused
+#:   (PETSc error 63). In parallel PETSc hands MUMPS distributed input, where a given ordering
+#:   is not used at all. PORD stays.
 #: - A lagged LU (factorised once per solve) as GMRES preconditioner: 561 GMRES iterations for
 #:   the 4 Newton steps, 137 s: the tangent changes too much between Newton iterations.
 #: - CG + GAMG does not converge in 2000 iterations (DIVERGED_LINEAR_SOLVE, 117 s); GMRES +

@@ -19,7 +19,7 @@ import ufl
 import dolfinx
 from mpi4py import MPI
 
-from . import compat, law
+from . import compat, law, yarn_bending
 from .params import FabricParams, OrthotropicParams, check_yarn_vectors
 from .quadrature import QuadratureMap
 
@@ -95,8 +95,13 @@ class _StateMaterial:
         until :meth:`commit`. Restoring u restores the trial state."""
 
     def internal_work(self, v):
-        """∫ P : ∇v dA over the reference mesh [N·m] (per unit virtual displacement)."""
-        return ufl.inner(self.piola, ufl.grad(v)) * self.dx
+        """∫ P : ∇v dA over the reference mesh [N·m] (per unit virtual displacement), plus the
+        variation of the yarn-bending energy if the material has one."""
+        W = ufl.inner(self.piola, ufl.grad(v)) * self.dx
+        bending = getattr(self, "bending", None)
+        if bending is not None:
+            W = W + ufl.derivative(bending, self.u, v)
+        return W
 
     #: the consistent tangent of internal_work is symmetric (the stress derives from a potential)
     tangent_is_symmetric = False
@@ -119,16 +124,22 @@ class FabricMaterial(_StateMaterial):
         yarn family; ``increment`` "log" exact or "linear" first order), "single-frame" (the
         stored stress in one frame attached to ã, as a plain VUMAT port would).
     quadrature_degree : default 2×2 Gauss on Q1, 1 point on P1.
+    yarn_bending_Nm : in-plane yarn bending rigidity B [N·m] >= 0, an option the paper's law
+        does not have (0, the default: none); ``self.bending`` is then its energy form [J] and
+        internal_work includes its variation (see yarn_bending).
     """
 
     def __init__(self, mesh, params: FabricParams, u, warp0=None, weft0=None, form="total",
-                 increment="log", quadrature_degree=None):
+                 increment="log", quadrature_degree=None, yarn_bending_Nm=0.0):
         if not isinstance(params, FabricParams):
             raise ValueError(f"params must be a FabricParams, got {type(params).__name__}")
         if form not in FORMS:
             raise ValueError(f"form must be one of {FORMS}, got {form!r}")
         if increment not in law.INCREMENTS:
             raise ValueError(f"increment must be one of {law.INCREMENTS}, got {increment!r}")
+        self.yarn_bending_Nm = yarn_bending.check_rigidity(yarn_bending_Nm)
+        if self.yarn_bending_Nm > 0.0:
+            yarn_bending.check_ghosting(mesh)
         gdim, tdim = mesh.geometry.dim, mesh.topology.dim
         if tdim != 2 or gdim not in (2, 3):
             raise ValueError(f"mesh must be 2D (gdim 2) or a surface in 3D (tdim 2, gdim 3), got tdim={tdim}, gdim={gdim}")
@@ -190,6 +201,9 @@ class FabricMaterial(_StateMaterial):
                 yarn_P = law.frame_piola(kin, s, c)
                 self.forces = None
         self.piola = yarn_P + extra
+        self.bending = None
+        if self.yarn_bending_Nm > 0.0:
+            self.bending = yarn_bending.energy(u, (a0, b0), self.yarn_bending_Nm)
         self.cauchy = law.cauchy_from_piola(self.piola, F, kin, c)
         self.yarn_cauchy = yarn_sigma
         self._compile_updates()

@@ -50,11 +50,13 @@ def load_module(name: str):
 
 
 def specimen_mesh(name: str, comm=MPI.COMM_WORLD, rank: int = 0, gdim: int = None,
-                  **params) -> SpecimenMesh:
+                  ghost_mode: str = None, **params) -> SpecimenMesh:
     """Build specimen ``name`` (a module of ``meshes/``) with ``params`` (SI); collective on ``comm``.
 
     gdim: geometric dimension of the mesh (default the module's ``GDIM``); 3 embeds a planar
-    specimen in 3D as a surface mesh (z = 0), for the surface form of the law."""
+    specimen in 3D as a surface mesh (z = 0), for the surface form of the law. ghost_mode:
+    "none" or "shared_facet" (for interior-facet integrals such as yarn bending); default the
+    module's ``GHOST_MODE`` or "none"."""
     mod = load_module(name)
     p = mod.validate(**params)              # every rank: bad input raises before gmsh starts
     gdim = mod.GDIM if gdim is None else gdim
@@ -75,7 +77,7 @@ def specimen_mesh(name: str, comm=MPI.COMM_WORLD, rank: int = 0, gdim: int = Non
         if error is not None:
             raise RuntimeError(f"gmsh build of {name!r} failed on rank {rank}: {error}")
         mesh, cell_tags, facet_tags = compat.model_to_mesh(gmsh.model, comm, rank, gdim=gdim,
-                                                             ghost_mode=getattr(mod, "GHOST_MODE", "none"))
+                                                             ghost_mode=ghost_mode or getattr(mod, "GHOST_MODE", "none"))
     finally:
         if comm.rank == rank:
             gmsh.finalize()

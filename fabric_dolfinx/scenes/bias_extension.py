@@ -102,7 +102,8 @@ class BiasConfig:
     Newton: stops at |R| < max(newton_atol_N, newton_force_rtol·|clamp force|) or
     |R| < newton_rtol·|R0|, at most max_it iterations; petsc_options passed to SNES;
     linear_solver "ldlt" (default: MUMPS LDLᵀ for the symmetric tangent of the total form, LU for
-    the other forms) or "lu".
+    the other forms) or "lu"; yarn_bending_Nm: in-plane yarn bending rigidity B [N·m] >= 0
+    (fabric_dolfinx.yarn_bending; 0, the default: none, the law as published).
     """
     width_m: float = 0.2032
     length_m: float = 0.4064
@@ -132,6 +133,7 @@ class BiasConfig:
     max_it: int = 25
     petsc_options: Optional[dict] = None
     linear_solver: str = "ldlt"
+    yarn_bending_Nm: float = 0.0
 
     def validate(self) -> "BiasConfig":
         """ValueError naming the bad field and its allowed range (before any work)."""
@@ -184,6 +186,7 @@ class BiasConfig:
         if self.linear_solver not in LINEAR_SOLVERS:
             raise ValueError(f"linear_solver must be one of {LINEAR_SOLVERS}, got "
                              f"{self.linear_solver!r}")
+        num("yarn_bending_Nm", 0.0, math.inf, lo_open=False)
         if self.petsc_options is not None and not isinstance(self.petsc_options, dict):
             raise ValueError(f"petsc_options must be None or a dict, got {self.petsc_options!r}")
         try:
@@ -224,6 +227,8 @@ class BiasExtension:
         self.sm = sm = meshing.bias_specimen(comm, width_m=W, length_m=H, mesh_kind=cfg.mesh_kind,
                                              h_m=cfg.h_m, quarter=cfg.quarter,
                                              gdim=3 if cfg.embed == "surface" else None,
+                                             ghost_mode=("shared_facet" if cfg.yarn_bending_Nm > 0
+                                                         else None),
                                              **({} if cfg.mesh_angle_deg is None
                                                 else {"yarn_angle_deg": cfg.mesh_angle_deg}))
         mesh, ft, tags = sm.mesh, sm.facet_tags, sm.tags
@@ -236,7 +241,8 @@ class BiasExtension:
         self.warp0 = (s * r, s * r)                       # warp at +45° to the pull (up-right)
         self.weft0 = (-s * r, s * r)                      # weft at −45° (up-left)
         self.mat = mat = FabricMaterial(mesh, self.fab, u, warp0=self.warp0, weft0=self.weft0,
-                                        form=cfg.form, quadrature_degree=cfg.quadrature_degree)
+                                        form=cfg.form, quadrature_degree=cfg.quadrature_degree,
+                                        yarn_bending_Nm=cfg.yarn_bending_Nm)
         R = mat.internal_work(ufl.TestFunction(V))
         # Full model: bottom clamp fixed, top clamp u = (0, d). Quarter [0, W/2] x [0, H/2]:
         # u_x = 0 on x = 0, u_y = 0 on y = 0, top clamp u = (0, d/2) — an approximation: the
@@ -635,6 +641,9 @@ def add_arguments(p):
                    help=f"G_reg [N/m], default {DEFAULT_SHEAR_REG_N_PER_M}")
     p.add_argument("--form", choices=("total", "incremental", "single-frame"), default="total")
     add_linear_solver_argument(p)
+    p.add_argument("--yarn-bending-Nm", type=float, default=0.0,
+                   help="in-plane yarn bending rigidity B [N·m] (default 0: none, the law as "
+                        "published; see fabric_dolfinx.yarn_bending)")
     p.add_argument("--elongation", type=float, default=0.25, help="final d/H, default 0.25")
     p.add_argument("--dt0", type=float, default=0.01, help="first step in d/H, default 0.01")
     p.add_argument("--dt-max", type=float, default=0.02, help="largest step in d/H, default 0.02")
@@ -650,7 +659,8 @@ def config_from_args(args) -> BiasConfig:
                       jamming=not args.no_jamming, jamming_angle_deg=args.jamming_angle_deg,
                       after_N=args.after_N, shear_reg_N_per_m=args.shear_reg, form=args.form,
                       elongation=e, stops=tuple(s for s in DEFAULT_STOPS if s < e) + (e,),
-                      dt0=args.dt0, dt_max=args.dt_max, linear_solver=args.linear_solver)
+                      dt0=args.dt0, dt_max=args.dt_max, linear_solver=args.linear_solver,
+                      yarn_bending_Nm=args.yarn_bending_Nm)
 
 
 def simulate(cfg: BiasConfig, out: Path, log=None, comm=MPI.COMM_WORLD) -> dict:

@@ -121,6 +121,8 @@ class ShearConfig:
         soft orthogonal start) or "linear" (load or Δ proportional to t: for measuring the remedy).
     linear_solver: "ldlt" (default: MUMPS LDLᵀ where the tangent is symmetric — the total form —
         LU otherwise) or "lu".
+    yarn_bending_Nm: in-plane yarn bending rigidity B [N·m] >= 0 (fabric_dolfinx.yarn_bending;
+        0, the default: none, the law as published). Fine meshes need it under compression.
     """
     law: str = "non-orthogonal"
     form: str = "total"
@@ -147,6 +149,7 @@ class ShearConfig:
     max_it: int = 50
     snes_options: tuple = ()
     linear_solver: str = "ldlt"
+    yarn_bending_Nm: float = 0.0
 
     def replace(self, **changes) -> "ShearConfig":
         return dataclasses.replace(self, **changes)
@@ -184,6 +187,10 @@ class ShearConfig:
         number("resin_modulus_Pa", self.resin_modulus_Pa, 0.0, math.inf, lo_open=False)
         number("shear_regularisation_N_per_m", self.shear_regularisation_N_per_m, 0.0, math.inf,
                lo_open=False)
+        number("yarn_bending_Nm", self.yarn_bending_Nm, 0.0, math.inf, lo_open=False)
+        if self.yarn_bending_Nm > 0.0 and self.law != "non-orthogonal":
+            raise ValueError("yarn_bending_Nm is for law='non-orthogonal'; leave it 0 with "
+                             f"law={self.law!r}")
         if self.load_N_per_m is not None:
             number("load_N_per_m", self.load_N_per_m, 0.0, math.inf)
             if self.control != "force":
@@ -288,8 +295,9 @@ class ShearRun:
                           else L * math.sin(math.radians((90.0 - self.theta_end) / m)))
 
         surface = cfg.embed == "surface"
-        sm = self.sheet = meshing.square_sheet(comm, side_m=L, n=cfg.n, cell=cfg.cell,
-                                               gdim=3 if surface else None)
+        sm = self.sheet = meshing.square_sheet(
+            comm, side_m=L, n=cfg.n, cell=cfg.cell, gdim=3 if surface else None,
+            ghost_mode="shared_facet" if cfg.yarn_bending_Nm > 0.0 else None)
         mesh = self.mesh = sm.mesh
         gd = self.gdim = mesh.geometry.dim
         if geometry.rotation_deg:
@@ -304,7 +312,8 @@ class ShearRun:
             self.mat = FabricMaterial(mesh, fab, u, warp0=self.Q @ np.array(fab.warp0_m),
                                       weft0=self.Q @ np.array(fab.weft0_m), form=cfg.form,
                                       increment=cfg.increment,
-                                      quadrature_degree=cfg.quadrature_degree)
+                                      quadrature_degree=cfg.quadrature_degree,
+                                      yarn_bending_Nm=cfg.yarn_bending_Nm)
             force_scale = fab.warp_rigidity_N
         else:
             q = self.params = geometry.orthotropic(cfg.thickness_m)        # paper frame
@@ -720,6 +729,10 @@ def add_common_arguments(p):
     p.add_argument("--max-it", type=int, default=50, help="Newton iterations per attempt (default 50)")
     p.add_argument("--quadrature-degree", type=int, default=None,
                    help="default: 2x2 Gauss on quads, 1 point on triangles")
+    p.add_argument("--yarn-bending-Nm", type=float, default=0.0,
+                   help="in-plane yarn bending rigidity B [N·m] (default 0: none, the law as "
+                        "published; 0.1 lets fine meshes pass where compressed yarns buckle, "
+                        "see docs/shear.md; costs ~4x per solve)")
     add_linear_solver_argument(p)
     p.add_argument("--snes-option", nargs=2, action="append", default=[], metavar=("KEY", "VALUE"),
                    help="PETSc SNES option without prefix, e.g. --snes-option snes_monitor ''")
@@ -737,7 +750,7 @@ def config_from_args(args) -> ShearConfig:
                        steps=args.steps, fixed_steps=args.fixed_steps, ramp=args.ramp,
                        max_cutbacks=args.max_cutbacks, max_it=args.max_it,
                        quadrature_degree=args.quadrature_degree, degree=args.degree,
-                       linear_solver=args.linear_solver,
+                       linear_solver=args.linear_solver, yarn_bending_Nm=args.yarn_bending_Nm,
                        snes_options=tuple((k, None if v == "" else v) for k, v in args.snes_option))
 
 
@@ -763,7 +776,7 @@ def run_scene(geometry: ShearGeometry, args, out, log) -> dict:
         ocfg = cfg.replace(law="orthotropic", form="total", control="displacement", embed="plane",
                            load_N_per_m=None,
                            displacement_m=main.steps[-1]["conjugate_displacement_m"],
-                           checkpoints_deg=(), snes_options=())
+                           checkpoints_deg=(), snes_options=(), yarn_bending_Nm=0.0)
         ortho = ShearRun(geometry, ocfg, MPI.COMM_WORLD, out=out, log=log)
         runs.append(ortho)
         try:
