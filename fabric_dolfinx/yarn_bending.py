@@ -18,6 +18,7 @@ kinks by φ = κ·h at every facet it crosses, and by nothing at the facets alon
 with the yarns, the same B is stiffer or softer by a factor of the mesh (the tests measure it:
 3.8 times the elastica for arcs on the "/"-split square grid, whose diagonals kink both families).
 Straight yarns (any homogeneous deformation, the trellis included) store no bending energy.
+The same form serves a flat surface mesh in 3D (tested: the shear scene gives the plane answer).
 
 B [N·m] is the in-plane bending rigidity per unit width, i.e. the yarn's EI over the yarn
 spacing. Bounds for Table 1's S-2 glass yarn (5.33 × 0.41 mm, Aα = 2.19 mm², E = 69 GPa,

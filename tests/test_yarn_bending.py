@@ -169,6 +169,14 @@ def test_scene_with_bending_keeps_the_trellis_centre(comm):
     assert abs(last["centre_yarn_angle_deg"] - 60.0) < 0.5
 
 
+def test_scene_with_bending_surface_equals_plane(comm):
+    """The same run as a flat surface mesh in 3D (the law's surface form, u_z held at 0)."""
+    plane, surface = _run(comm), _run(comm, embed="surface")
+    assert surface.steps[-1]["centre_yarn_angle_deg"] == pytest.approx(
+        plane.steps[-1]["centre_yarn_angle_deg"], abs=1e-9)
+    assert len(surface.steps) == len(plane.steps)
+
+
 def test_scene_with_bending_two_ranks_equal_one(comm):
     if comm.size == 1:
         pytest.skip("compares a parallel run with serial ones: run under mpirun -n 2")
