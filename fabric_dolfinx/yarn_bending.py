@@ -25,7 +25,7 @@ spacing. Bounds for Table 1's S-2 glass yarn (5.33 × 0.41 mm, Aα = 2.19 mm², 
 spacing 6.4 mm): free fibres of 10 µm (27 900 of them) give EI = 9.4e-7 N·m², B = 1.5e-4 N·m;
 a solid yarn of the same section gives EI = E·t·w³/12 = 0.36 N·m², B = 56 N·m. The fibres of
 a woven yarn are held by twist, size and the crossovers, so B lies between the two; it is not
-measured for these fabrics. We use B = 0.1 N·m where a scene needs it (docs/shear.md).
+measured for these fabrics. B = 0.1 N·m is what the fine shear meshes need (docs/shear.md).
 
 The facet integral couples each cell to its neighbours. It widens the tangent's stencil and
 costs assembly and factorisation time (about 4× per solve at 40×40 quads). In parallel it
@@ -37,9 +37,6 @@ from __future__ import annotations
 import numpy as np
 import ufl
 from mpi4py import MPI
-
-#: the rigidity the scenes use when asked for yarn bending [N·m]
-DEFAULT_RIGIDITY_NM = 0.1
 
 
 def check_rigidity(rigidity_Nm) -> float:
