@@ -154,6 +154,11 @@ class FabricMaterial(_StateMaterial):
         self.weft0 = q.function((gdim,), "weft0")
         a_in = self._pad(params.warp0_m if warp0 is None else warp0, gdim)
         b_in = self._pad(params.weft0_m if weft0 is None else weft0, gdim)
+        if self.yarn_bending_Nm > 0.0 and not (isinstance(a_in, np.ndarray)
+                                               and isinstance(b_in, np.ndarray)):
+            raise ValueError("yarn_bending_Nm > 0 needs uniform initial yarn vectors (warp0, "
+                             "weft0 as constants): the facet integral cannot read quadrature "
+                             "data; leave yarn_bending_Nm = 0 with yarn-vector fields")
         q.set_from(self.warp0, a_in)
         q.set_from(self.weft0, b_in)
         self.normal0 = ufl.CellNormal(mesh) if self.surface else None

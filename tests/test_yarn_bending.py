@@ -119,6 +119,9 @@ def test_bad_rigidity_is_refused_before_any_work(comm):
     for bad in (-1.0, float("nan"), float("inf"), "stiff"):
         with pytest.raises(ValueError, match="yarn_bending_Nm"):
             FabricMaterial(mesh, P.table1_shear(), u, yarn_bending_Nm=bad)
+    with pytest.raises(ValueError, match="uniform initial yarn vectors"):
+        FabricMaterial(mesh, P.table1_shear(), u, warp0=ufl.as_vector((0.0064, 0.0)),
+                       yarn_bending_Nm=B)
     with pytest.raises(ValueError, match="yarn_bending_Nm"):
         ShearConfig(yarn_bending_Nm=-0.1).validate()
     with pytest.raises(ValueError, match="yarn_bending_Nm"):
