@@ -66,6 +66,9 @@ from fabric_dolfinx.solvers import SNESProblem
 #:   67 s against 0.9 s with PORD (1 GB against 89 MB). -mat_mumps_icntl_7 1 itself is refused
 #:   (PETSc error 63). In parallel PETSc hands MUMPS distributed input, where a given ordering
 #:   is not used at all. PORD stays.
+#: - BDDC (CG + PCBDDC, a domain decomposition with a coarse space, session 6): needs the
+#:   Jacobian as a MATIS; dolfinx 0.5.2's assemble_matrix into create_matrix(a, "is") segfaults
+#:   on 2 ranks (40×40 Q1, with or without the Dirichlet rows). Not pursued further.
 #: - A lagged LU (factorised once per solve) as GMRES preconditioner: 561 GMRES iterations for
 #:   the 4 Newton steps, 137 s: the tangent changes too much between Newton iterations.
 #: - CG + GAMG does not converge in 2000 iterations (DIVERGED_LINEAR_SOLVE, 117 s); GMRES +
