@@ -68,7 +68,7 @@ from fabric_dolfinx.solvers import SNESProblem
 #:   is not used at all. PORD stays.
 #: - BDDC (CG + PCBDDC, a domain decomposition with a coarse space, session 6): needs the
 #:   Jacobian as a MATIS; dolfinx 0.5.2's assemble_matrix into create_matrix(a, "is") segfaults
-#:   on 2 ranks (40×40 Q1, with or without the Dirichlet rows). Not pursued further.
+#:   on 2 ranks (40×40 Q1, with its Dirichlet rows; not tried without). Not pursued further.
 #: - A lagged LU (factorised once per solve) as GMRES preconditioner: 561 GMRES iterations for
 #:   the 4 Newton steps, 137 s: the tangent changes too much between Newton iterations.
 #: - CG + GAMG does not converge in 2000 iterations (DIVERGED_LINEAR_SOLVE, 117 s); GMRES +
