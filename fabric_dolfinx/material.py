@@ -98,13 +98,14 @@ class _StateMaterial:
         """∫ P : ∇v dA over the reference mesh [N·m] (per unit virtual displacement), plus the
         variation of the yarn-bending energy if the material has one."""
         W = ufl.inner(self.piola, ufl.grad(v)) * self.dx
-        bending = getattr(self, "bending", None)
-        if bending is not None:
-            W = W + ufl.derivative(bending, self.u, v)
+        if self.bending is not None:
+            W = W + ufl.derivative(self.bending, self.u, v)
         return W
 
     #: the consistent tangent of internal_work is symmetric (the stress derives from a potential)
     tangent_is_symmetric = False
+    #: energy form [J] of terms outside the quadrature state (yarn bending), or None
+    bending = None
 
     def tangent(self, residual, du=None):
         """Consistent tangent of a residual form by ufl.derivative."""
@@ -206,7 +207,6 @@ class FabricMaterial(_StateMaterial):
                 yarn_P = law.frame_piola(kin, s, c)
                 self.forces = None
         self.piola = yarn_P + extra
-        self.bending = None
         if self.yarn_bending_Nm > 0.0:
             self.bending = yarn_bending.energy(u, (a0, b0), self.yarn_bending_Nm)
         self.cauchy = law.cauchy_from_piola(self.piola, F, kin, c)

@@ -83,6 +83,12 @@ def energy(u, directions, rigidity_Nm):
     return E
 
 
+def ghost_mode(rigidity_Nm) -> str:
+    """The mesh ghosting a material with bending rigidity ``rigidity_Nm`` needs (or None: the
+    mesh module's default)."""
+    return "shared_facet" if check_rigidity(rigidity_Nm) > 0.0 else None
+
+
 def check_ghosting(mesh):
     """ValueError unless a parallel mesh ghosts the cells across shared facets (collective)."""
     comm = mesh.comm

@@ -82,8 +82,7 @@ def test_triangles_match_a_numpy_sum(comm):
     E = assemble(mesh, yarn_bending.energy(u, (E1, E2), B))
     # independent: cells, their F and areas; facets shared by two cells
     x = mesh.geometry.x[:, :2]
-    gd = mesh.geometry.dofmap
-    cells = np.asarray(gd.array if hasattr(gd, "array") else gd).reshape(-1, 3)
+    cells = compat.mesh_geometry_dofmap(mesh)
     X = x[cells]                                                     # (nc, 3, 2)
     Y = phi(X[..., 0].ravel(), X[..., 1].ravel()).T.reshape(X.shape)
     DX = np.stack([X[:, 1] - X[:, 0], X[:, 2] - X[:, 0]], axis=2)    # columns: edges

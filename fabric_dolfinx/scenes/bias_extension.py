@@ -39,7 +39,7 @@ import dolfinx
 import dolfinx.fem.petsc
 from mpi4py import MPI
 
-from .. import compat, meshing, params as P, post
+from .. import compat, meshing, params as P, post, yarn_bending
 from ..material import FabricMaterial
 from ..solvers import LINEAR_SOLVERS, SNESProblem, solve_load_path
 from .common import (ReactionForce, add_linear_solver_argument, facet_dofs, fix_component,
@@ -227,8 +227,7 @@ class BiasExtension:
         self.sm = sm = meshing.bias_specimen(comm, width_m=W, length_m=H, mesh_kind=cfg.mesh_kind,
                                              h_m=cfg.h_m, quarter=cfg.quarter,
                                              gdim=3 if cfg.embed == "surface" else None,
-                                             ghost_mode=("shared_facet" if cfg.yarn_bending_Nm > 0
-                                                         else None),
+                                             ghost_mode=yarn_bending.ghost_mode(cfg.yarn_bending_Nm),
                                              **({} if cfg.mesh_angle_deg is None
                                                 else {"yarn_angle_deg": cfg.mesh_angle_deg}))
         mesh, ft, tags = sm.mesh, sm.facet_tags, sm.tags

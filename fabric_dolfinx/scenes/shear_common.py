@@ -38,7 +38,7 @@ import dolfinx.fem.petsc
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from .. import compat, law, meshing, params as P, post
+from .. import compat, law, meshing, params as P, post, yarn_bending
 from ..material import FORMS, FabricMaterial, OrthotropicMaterial
 from ..solvers import LINEAR_SOLVERS, SNESProblem, SolverFailure, solve_load_path
 from .common import add_linear_solver_argument, hold_out_of_plane, symmetric_solve
@@ -297,7 +297,7 @@ class ShearRun:
         surface = cfg.embed == "surface"
         sm = self.sheet = meshing.square_sheet(
             comm, side_m=L, n=cfg.n, cell=cfg.cell, gdim=3 if surface else None,
-            ghost_mode="shared_facet" if cfg.yarn_bending_Nm > 0.0 else None)
+            ghost_mode=yarn_bending.ghost_mode(cfg.yarn_bending_Nm))
         mesh = self.mesh = sm.mesh
         gd = self.gdim = mesh.geometry.dim
         if geometry.rotation_deg:
