@@ -63,6 +63,7 @@ def test_pin_jointed_reference():
     ({"embed": "volume"}, "embed"), ({"mesh_angle_deg": 5.0}, "mesh_angle_deg"),
     ({"mesh_angle_deg": 30.0, "mesh_kind": "axis-quad"}, "mesh_angle_deg"),
     ({"linear_solver": "cholesky"}, "linear_solver"),
+    ({"transition_deg": -1.0}, "transition_deg"), ({"transition_deg": 60.0}, "transition_deg"),
 ])
 def test_bad_configuration(monkeypatch, kw, word):
     import gmsh
@@ -132,6 +133,27 @@ def test_jamming_follows_then_levels_off(jamming):
     for s in (0.20, 0.25):                                  # the numbers the docs report
         r = jamming.row_at(s)
         assert 0.0 < r["zone1_mean_angle_deg"] <= 90.0 and math.isfinite(r["max_yarn_strain"])
+
+
+def test_smooth_jamming_switch_changes_the_answer_little(jamming):
+    """aligned h = 12.8 mm, P1, 1 point, jamming law blended over 0.25° (tanh about θ_j, the
+    remedy for fine meshes, which crawl past 18.8 % with the sharp switch: docs/bias_extension.md):
+    at every stop the centre angle is within 0.01° of the sharp law's (measured: 5e-4°)."""
+    smooth = run(transition_deg=0.25)
+    for e in (0.05, 0.10, 0.12, 0.15, 0.20, 0.25):
+        d = smooth.row_at(e)["centre_angle_deg"] - jamming.row_at(e)["centre_angle_deg"]
+        assert abs(d) < 0.01, (e, d)
+    assert smooth.cfg.fabric().shear_yarn.transition_deg == 0.25
+
+
+def test_cli_jamming_transition_flags():
+    import argparse
+    p = argparse.ArgumentParser()
+    bx.add_arguments(p)
+    cfg = bx.config_from_args(p.parse_args(["--jamming-transition-deg", "0.5"]))
+    assert cfg.validate().fabric().shear_yarn.transition_deg == 0.5
+    sy0 = bx.config_from_args(p.parse_args([])).fabric().shear_yarn
+    assert sy0.transition_deg == 0.0                    # the sharp switch by default
 
 
 @pytest.mark.xfail(strict=True, reason="issue 5 acceptance 'at 25 % the centre angle stays "

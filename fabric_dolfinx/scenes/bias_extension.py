@@ -95,8 +95,9 @@ class BiasConfig:
     Discretisation: element_degree 1 | 2 (vector Lagrange), quadrature_degree None (material
     default: 1 point on P1, 2×2 on Q1) or 1..8 (1 on Q1: reduced 1-point integration).
     Law: jamming (False: constant Ẽb = before_N), before_N, after_N [N], jamming_angle_deg,
-    transition_deg (tanh blend), shear_reg_N_per_m (G_reg [N/m]), form "total" | "incremental" |
-    "single-frame" (the last for the study: it stalls at ~2 % elongation).
+    transition_deg (tanh blend about θ_j; 0: the sharp switch), shear_reg_N_per_m (G_reg [N/m]),
+    form "total" | "incremental" | "single-frame" (the last for the study: it stalls at ~2 %
+    elongation).
     Load path: elongation (final d/H), stops (elongations landed on exactly), dt0, dt_max;
     predictor: 0 none, 1 linear, 2 quadratic extrapolation (linear once points have jammed).
     Newton: stops at |R| < max(newton_atol_N, newton_force_rtol·|clamp force|) or
@@ -636,6 +637,11 @@ def add_arguments(p):
     p.add_argument("--jamming-angle-deg", type=float, default=P.TABLE1_JAMMING_ANGLE_DEG,
                    help="jamming yarn angle [deg], default asin(5.33/6.40) = 56.4")
     p.add_argument("--after-N", type=float, default=2.0e4, help="Ẽb after jamming [N], 2e4")
+    p.add_argument("--jamming-transition-deg", type=float, default=0.0,
+                   help="blend the two rigidities smoothly (tanh about the jamming angle) over "
+                        "about this yarn-angle width [deg], in [0, jamming angle); default 0: "
+                        "the sharp switch. 0.25 lets the 1.25 mm mesh pass 18.8 %% "
+                        "(docs/bias_extension.md)")
     p.add_argument("--shear-reg", type=float, default=DEFAULT_SHEAR_REG_N_PER_M,
                    help=f"G_reg [N/m], default {DEFAULT_SHEAR_REG_N_PER_M}")
     p.add_argument("--form", choices=("total", "incremental", "single-frame"), default="total")
@@ -656,7 +662,8 @@ def config_from_args(args) -> BiasConfig:
                       embed=args.embed, mesh_angle_deg=args.mesh_angle_deg,
                       element_degree=args.degree, quadrature_degree=args.quadrature_degree,
                       jamming=not args.no_jamming, jamming_angle_deg=args.jamming_angle_deg,
-                      after_N=args.after_N, shear_reg_N_per_m=args.shear_reg, form=args.form,
+                      after_N=args.after_N, transition_deg=args.jamming_transition_deg,
+                      shear_reg_N_per_m=args.shear_reg, form=args.form,
                       elongation=e, stops=tuple(s for s in DEFAULT_STOPS if s < e) + (e,),
                       dt0=args.dt0, dt_max=args.dt_max, linear_solver=args.linear_solver,
                       yarn_bending_Nm=args.yarn_bending_Nm)
