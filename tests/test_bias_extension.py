@@ -329,13 +329,12 @@ def test_without_regularisation():
 
 
 @pytest.mark.slow
-def test_fine_mesh_reaches_25_percent_with_a_blended_switch():
+def test_fine_mesh_reaches_25_percent_with_a_blended_switch(jamming):
     """aligned h = 1.25 mm (103 968 cells), P1, 1 point, jamming blended over 0.25°: reaches
     25 % (with the sharp switch this mesh crawls at 18.8 %: docs/bias_extension.md; 7 min
     serially). The centre angle at 25 % lies within 0.5° of the 12.8 mm default's (45.53°),
     as the discretisation study found for all locking-free meshes (0.2–0.4°)."""
     fine = run(h_m=0.00125, transition_deg=0.25)
-    coarse = run()
     assert fine.rows[-1]["elongation"] == pytest.approx(0.25)
-    d = fine.row_at(0.25)["centre_angle_deg"] - coarse.row_at(0.25)["centre_angle_deg"]
+    d = fine.row_at(0.25)["centre_angle_deg"] - jamming.row_at(0.25)["centre_angle_deg"]
     assert abs(d) < 0.5, d
