@@ -11,7 +11,7 @@ chunks. "step" is the solver's own loop time (ExplicitDynamics.timing): the step
 adds the closing record of each run() call (one more force evaluation and the energies: a fixed
 cost per call, not per step, that weighs 1/steps-per-chunk on the figure).
 
-    /usr/bin/python3 benchmarks/drape.py [--large-n 160] [--steps 300] [--chunks 3]
+    /usr/bin/python3 benchmarks/drape.py [--large-n 160] [--steps 300] [--chunks 3] [--form incremental]
     mpirun -n 2 /usr/bin/python3 benchmarks/drape.py
 """
 import argparse
@@ -28,16 +28,16 @@ from fabric_dolfinx import kinematic  # noqa: E402
 from fabric_dolfinx.scenes import hemisphere_drape as H  # noqa: E402
 
 
-def scene_args(n):
+def scene_args(n, form="total"):
     p = argparse.ArgumentParser()
     H.add_arguments(p)
-    a = p.parse_args(["--n", str(n), "--frames", "0"])
+    a = p.parse_args(["--n", str(n), "--frames", "0", "--form", form])
     a.quiet = True
     return a
 
 
-def step_ratio(n, steps, comm, chunks):
-    d = H.Drape(scene_args(n), comm)
+def step_ratio(n, steps, comm, chunks, form="total"):
+    d = H.Drape(scene_args(n, form), comm)
     ex = d.ex
     ex.run(1.0, max_steps=20)                   # warm-up (JIT, caches)
     k = max(1, steps // chunks)
@@ -60,14 +60,17 @@ def main():
     ap.add_argument("--large-n", type=int, default=160, help="squares per side of the large mesh (2n² cells)")
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--chunks", type=int, default=3, help="timed runs, each against its own bare assemblies")
+    ap.add_argument("--form", choices=("total", "incremental"), default="total",
+                    help="law form; incremental: the step includes the state commit, the bare "
+                         "assembly is the incremental form's internal force")
     a = ap.parse_args()
     comm = MPI.COMM_WORLD
     rows = []
     for n, steps in ((25, a.steps), (a.large_n, max(20, a.steps // 10))):
-        rows.append(step_ratio(n, steps, comm, max(1, a.chunks)))
+        rows.append(step_ratio(n, steps, comm, max(1, a.chunks), a.form))
     tk = min(kinematic.fishnet_drape(spacing_m=0.001).wall_time_s for _ in range(3))
     if comm.rank == 0:
-        print(f"ranks: {comm.size}")
+        print(f"ranks: {comm.size}, form: {a.form}")
         for cells, per_step, bare, ratio, ratio_run, (k, U, K, W) in rows:
             print(f"{cells:7d} cells: {1e3 * per_step:8.3f} ms/step, bare assemble_vector "
                   f"{1e3 * bare:8.3f} ms, ratio {ratio:5.2f} (run: {ratio_run:5.2f}); after {k} steps "

@@ -73,15 +73,18 @@ class _StateMaterial:
         self._trial = self.qmap.compile(ufl.as_vector(comps)) if comps else None
         self._pending = []
 
-    def commit(self):
+    def commit(self, check_finite=True):
         """Accept the current u: the trial state becomes the committed state.
 
         All trial values are evaluated first (one compiled Expression) and copied only when all
-        are finite, so a failed state never corrupts the committed one (ValueError instead)."""
+        are finite, so a failed state never corrupts the committed one (ValueError instead).
+        ``check_finite=False`` skips that test and its collective (an explicit solver commits
+        every step and checks its own state for non-finite values)."""
         if self._trial is None:
             return
         vals = self.qmap.eval(self._trial)                   # (n_owned_points, sum of sizes)
-        ok = self.mesh.comm.allreduce(bool(np.all(np.isfinite(vals))), op=MPI.LAND)
+        ok = (not check_finite) or self.mesh.comm.allreduce(bool(np.all(np.isfinite(vals))),
+                                                            op=MPI.LAND)
         if not ok:
             bad = [f.name for f, c in zip(self._updates, np.split(vals, np.cumsum(self._sizes)[:-1], axis=1))
                    if not np.all(np.isfinite(c))]

@@ -51,12 +51,25 @@ class QuadratureMap:
         """Write owned point values (n_owned_points, size) into a quadrature Function; ghosts updated."""
         self._write(f, values)
 
+    def _owned_dofs(self, shape) -> np.ndarray:
+        """Block-dof indices of the owned points of the space of ``shape`` (cached; a slice when
+        they are contiguous)."""
+        shape = tuple(shape)
+        key = ("owned", shape)
+        if key not in self._spaces:
+            d = np.ascontiguousarray(self._spaces[shape][1][self.owned_cells].ravel())
+            # the usual numbering: owned points first, in cell order -> a slice (a view, no gather)
+            if d.size and np.array_equal(d, np.arange(d[0], d[0] + d.size)):
+                d = slice(int(d[0]), int(d[0]) + d.size)
+            self._spaces[key] = d
+        return self._spaces[key]
+
     def _write(self, f, values: np.ndarray):
         shape = f.ufl_shape
-        dofs = self._spaces[tuple(shape)][1][self.owned_cells]
+        dofs = self._owned_dofs(shape)
         bs = int(np.prod(shape)) if shape else 1
         arr = f.x.array.reshape(-1, bs)
-        arr[dofs.ravel()] = values.reshape(-1, bs)
+        arr[dofs] = values.reshape(-1, bs)
         f.x.scatter_forward()
 
     def evaluate(self, compiled, out: dolfinx.fem.Function):
@@ -75,9 +88,12 @@ class QuadratureMap:
     def values(self, f) -> np.ndarray:
         """Owned values of a quadrature Function as (n_owned_points, *shape)."""
         shape = tuple(f.ufl_shape)
-        dofs = self._spaces[shape][1][self.owned_cells].ravel()
+        dofs = self._owned_dofs(shape)
         bs = int(np.prod(shape)) if shape else 1
-        return f.x.array.reshape(-1, bs)[dofs].reshape((-1,) + shape)
+        out = f.x.array.reshape(-1, bs)[dofs]
+        if isinstance(dofs, slice):
+            out = out.copy()              # a copy, as the gather gives: callers may modify it
+        return out.reshape((-1,) + shape)
 
     def set_from(self, out, value):
         """Fill ``out`` from a constant, a UFL expression (of x, Functions …) or a Function."""

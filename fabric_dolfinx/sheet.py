@@ -92,9 +92,10 @@ def yarn_energy(kin, params, compression="full", softening=0.0):
 
 def membrane_stiffness(material):
     """Callable -> (n_owned_cells,) current membrane stiffness [N/m] of a FabricMaterial on P1
-    (one quadrature point per cell): max over the yarn families of (ℓ_i0/A0)·(Ẽ_i + |T_i|)."""
+    (one quadrature point per cell): max over the yarn families of (ℓ_i0/A0)·(Ẽ_i + |T_i|), with
+    the material's own yarn forces T_i (total or incremental form)."""
     kin, p = material.kin, material.params
-    T = law.yarn_forces(kin, p)
+    T = material.forces if material.forces is not None else law.yarn_forces(kin, p)
     E = law.yarn_rigidities(kin.eps, p)
     l0 = kin.lengths0
     k = [(l0[i] / kin.A0) * (E[i] + abs(T[i])) for i in range(3)]

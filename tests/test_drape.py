@@ -86,6 +86,36 @@ def test_quick_drape_same_on_serial_copy(comm):
     assert np.allclose(out[0], out[1], rtol=1e-5, atol=1e-12)
 
 
+def test_quick_drape_incremental_form_equals_the_total_form(comm):
+    """The incremental form (yarn vectors and forces stored at the quadrature points, committed
+    every step) with log increments: for Table 2's constant rigidities T = T_c + Ẽ·ln(ℓ/ℓ_c)
+    telescopes to Ẽ·ln(ℓ/ℓ0), the total form, so the two drapes differ by round-off only (the
+    quick drape amplifies it: 1e-17 m after 10 steps, ~1e-12 m after 400, 1e-9 m after 600).
+    Its internal energy is the internal force's work (trapezoidal rule); it matches the total
+    form's potential to the rule's error, and the energy balance is the same."""
+    hist, u = {}, {}
+    for form in ("total", "incremental"):
+        d = H.Drape(args(**QUICK, form=form), comm)
+        assert (d.ex.state is d.mat) == (form == "incremental")
+        hist[form] = d.ex.run(d.t_end, max_steps=400, record_every=20)
+        u[form] = d.u.x.array.copy()
+        if form == "incremental":          # the committed yarn vectors are those of the final u
+            q = d.mat.qmap
+            b_now, b_c = q.eval(q.compile(d.mat.weft())), q.values(d.mat.weft_committed)
+            err = comm.allreduce(float(np.abs(b_c - b_now).max()) if b_c.size else 0.0, op=MPI.MAX)
+            turned = comm.allreduce(float(np.abs(b_c[:, 2]).max()) if b_c.size else 0.0, op=MPI.MAX)
+            assert err < 1e-15 and turned > 1e-4        # m; b̃0 = (0, 6.25 mm, 0)
+    du = comm.allreduce(float(np.abs(u["total"] - u["incremental"]).max()), op=MPI.MAX)
+    assert du < 1e-9                                     # m; the sheet has moved ~30 mm
+    assert comm.allreduce(float(np.abs(u["total"]).max()), op=MPI.MAX) > 0.02
+    U_tot = np.array([r.internal for r in hist["total"]])
+    U_inc = np.array([r.internal for r in hist["incremental"]])
+    assert U_tot.max() > 0 and np.abs(U_inc - U_tot).max() < 1e-3 * U_tot.max()
+    a, b = hist["total"][-1], hist["incremental"][-1]
+    assert b.tool_work == pytest.approx(a.tool_work, rel=1e-9)
+    assert abs(b.balance - a.balance) < 1e-5 * a.tool_work
+
+
 def test_contact_candidates_change_nothing(comm):
     """Contact candidates (default margin) against a full check of every node at every step
     (--contact-margin 0): the same history, bitwise, over 1500 steps of the quick drape (the
@@ -142,6 +172,15 @@ def test_bad_arguments(comm):
         H.Drape(args(mass_scaling=0.5), comm)
     with pytest.raises(ValueError, match="--cavity-radius"):
         H.Drape(args(cavity_radius=0.097), comm)
+    with pytest.raises(ValueError, match="--form incremental needs --compression full"):
+        H.Drape(args(form="incremental", compression="none"), comm)
+    with pytest.raises(ValueError, match="--form must be"):
+        H.Drape(args(form="single-frame"), comm)
+    p = argparse.ArgumentParser()
+    H.add_arguments(p)
+    a = p.parse_args(["--form", "incremental", "--increment", "linear"])
+    assert (a.form, a.increment) == ("incremental", "linear")
+    assert (p.parse_args([]).form, p.parse_args([]).increment) == ("total", "log")
 
 
 # ------------------------------------------------------------------- full runs (slow)

@@ -63,6 +63,50 @@ def test_free_vibration_conserves_energy(comm):
     assert abs(hist[-1].balance) < 1e-3 * E0
 
 
+@pytest.mark.parametrize("increment", ["log", "linear"])
+def test_incremental_form_in_free_vibration(comm, increment):
+    """The incremental form committed by the solver every step, its energy the internal force's
+    work: against the total form on the same vibration. Log increments reproduce the total form
+    (Ẽ constant: the sum of ln(ℓ/ℓ_c) telescopes) to round-off; linear ones are first order in
+    the step (measured: 2 % of the amplitude after 600 steps from a 1e-3 stretch, energy 1.4e-3
+    of U0). The work U_w (0 at the start) + K is conserved like U + K."""
+    runs = {}
+    for form in ("total", "incremental"):
+        sm, V, u, mat, L, U = make(comm)
+        if form == "incremental":
+            mat = FabricMaterial(sm.mesh, P.table2_drape(shear_regularisation_N_per_m=50.0), u,
+                                 form="incremental", increment=increment)
+            v = ufl.TestFunction(V)
+            L = mat.internal_work(v) + ufl.derivative(sheet.bending_energy(u, 2e-4), u, v)
+        stretch(u, 1e-3)
+        E0 = FabricMaterial(sm.mesh, P.table2_drape(shear_regularisation_N_per_m=50.0), u)
+        E0 = comm.allreduce(dolfinx.fem.assemble_scalar(compat.form(E0.energy_density() * E0.dx)),
+                            op=MPI.SUM)
+        ex = ExplicitDynamics(u, L, U if form == "total" else "work", state=None if form == "total" else mat,
+                              areal_density_kg_per_m2=RHO, cell_stiffness=sheet.membrane_stiffness(mat),
+                              gravity_m_per_s2=(0, 0, 0))
+        runs[form] = (ex.run(1.0, record_every=50, max_steps=600), u.x.array.copy(), E0)
+        if form == "incremental":          # the solver committed the state at the final u
+            q = mat.qmap
+            a_now = q.eval(q.compile(mat.warp()))
+            a_c = q.values(mat.warp_committed)
+            moved = comm.allreduce(float(np.abs(a_now - 0.00625 * np.array([1, 0, 0])).max()
+                                         if a_c.size else 0.0), op=MPI.MAX)
+            err = comm.allreduce(float(np.abs(a_c - a_now).max()) if a_c.size else 0.0, op=MPI.MAX)
+            assert moved > 1e-9 and err < 1e-15
+    (h_t, u_t, E0), (h_i, u_i, _) = runs["total"], runs["incremental"]
+    du = comm.allreduce(float(np.abs(u_t - u_i).max()), op=MPI.MAX)
+    amp = comm.allreduce(float(np.abs(u_t).max()), op=MPI.MAX)
+    assert du < (1e-10 if increment == "log" else 0.05) * amp
+    assert h_i[0].internal == 0.0
+    tot = np.array([r.internal + r.kinetic for r in h_i])
+    assert np.abs(tot - tot[0]).max() < 1e-3 * E0
+    # U_w = U − U(start): the two energies agree along the vibration
+    Ut = np.array([r.internal for r in h_t])
+    Ui = np.array([r.internal for r in h_i])
+    assert np.abs(Ui - (Ut - Ut[0])).max() < (1e-3 if increment == "log" else 5e-3) * E0
+
+
 def test_twice_the_estimated_step_is_detected(comm):
     sm, V, u, mat, L, U = make(comm)
     stretch(u, 1e-3)
@@ -141,3 +185,8 @@ def test_bad_input(comm):
     with pytest.raises(ValueError, match="mass_scaling"):
         ExplicitDynamics(u, L, U, areal_density_kg_per_m2=1.0, mass_scaling=0.5,
                          cell_stiffness=lambda: 1.0)
+    with pytest.raises(ValueError, match="energy must be"):
+        ExplicitDynamics(u, L, "potential", areal_density_kg_per_m2=1.0, cell_stiffness=lambda: 1.0)
+    with pytest.raises(ValueError, match="state must have a commit"):
+        ExplicitDynamics(u, L, U, areal_density_kg_per_m2=1.0, cell_stiffness=lambda: 1.0,
+                         state=object())

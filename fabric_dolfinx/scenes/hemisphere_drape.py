@@ -18,7 +18,9 @@ Set-up (SI; choices the paper does not state are ours and documented here):
 - Blank: quarter of 320 × 320 mm (symmetry planes x = 0, y = 0), yarns along the edges, Table 2
   (Ẽa = Ẽg = 90 kN, Ẽb = 10 N, E_M = 0, c = 0.58 mm, spacing 6.25 mm), flat on the apex at the start;
   mid-surface contact offset c/2 from each mould. Areal density 0.8 kg/m², bending rigidity
-  2e-4 N·m (see fabric_dolfinx.sheet).
+  2e-4 N·m (see fabric_dolfinx.sheet). The law's total form by default; ``--form incremental``
+  stores the yarn vectors and forces at the quadrature points, committed by the solver every
+  step (U is then the internal force's work).
 - Equator point on the diagonal (defined exactly): the point where the draped diagonal x = y
   crosses the equator circle in plan view (distance R + c/2 from the axis); the acute yarn angle
   there is interpolated linearly between the diagonal edges (each the mean of its two mirror
@@ -66,6 +68,11 @@ def add_arguments(p):
     p.add_argument("--compression", choices=sheet.COMPRESSION, default="full",
                    help="yarn compression: full (published law), none, softened")
     p.add_argument("--softening", type=float, default=0.1, help="compression factor for 'softened'")
+    p.add_argument("--form", choices=("total", "incremental"), default="total",
+                   help="law form: total (default, hyperelastic) or incremental (yarn vectors and "
+                        "forces stored at the quadrature points, updated every step)")
+    p.add_argument("--increment", choices=("log", "linear"), default="log",
+                   help="strain increment of the incremental form (log exact, linear first order)")
     p.add_argument("--gap", type=float, default=FLANGE_GAP_M,
                    help=f"flange gap when closed [m] (face above the base), default {FLANGE_GAP_M:g}")
     p.add_argument("--cavity-radius", type=float, default=CAVITY_RADIUS_M,
@@ -110,6 +117,14 @@ def _check(args):
         raise ValueError("--bending and --damping must be >= 0")
     if not (0 < args.dt_factor <= 4):
         raise ValueError(f"--dt-factor must be in (0, 4], got {args.dt_factor}")
+    form = getattr(args, "form", "total")
+    if form not in ("total", "incremental"):
+        raise ValueError(f"--form must be 'total' or 'incremental', got {form!r}")
+    if form == "incremental" and args.compression != "full":
+        raise ValueError(f"--form incremental needs --compression full (the stored yarn forces "
+                         f"follow the published law), got --compression {args.compression}")
+    if getattr(args, "increment", "log") not in ("log", "linear"):
+        raise ValueError(f"--increment must be 'log' or 'linear', got {args.increment!r}")
     cm = getattr(args, "contact_margin", None)
     if cm is not None and not (math.isfinite(cm) and cm >= 0):
         raise ValueError(f"--contact-margin must be >= 0 [m], got {cm}")
@@ -135,22 +150,31 @@ class Drape:
         self.V = V
         u = dolfinx.fem.Function(V, name="displacement_m")
         self.u = u
-        mat = FabricMaterial(mesh, fab, u)
+        self.form = getattr(args, "form", "total")
+        incremental = self.form == "incremental"
+        mat = FabricMaterial(mesh, fab, u, form=self.form, increment=getattr(args, "increment", "log"))
         self.mat = mat
         v = ufl.TestFunction(V)
         kin = mat.kin
-        T_ = sheet.yarn_forces(kin, fab, args.compression, args.softening)
-        from .. import law
-        Pm = law.yarn_piola(kin, T_)
-        internal = ufl.inner(Pm, ufl.grad(v)) * mat.dx
-        energy = sheet.yarn_energy(kin, fab, args.compression, args.softening) * mat.dx
+        if incremental:
+            # stored yarn vectors and forces, committed by the solver after every step; no
+            # potential: U is the internal force's work (ExplicitDynamics energy="work")
+            internal = ufl.inner(mat.piola, ufl.grad(v)) * mat.dx
+            energy = None
+        else:
+            T_ = sheet.yarn_forces(kin, fab, args.compression, args.softening)
+            from .. import law
+            Pm = law.yarn_piola(kin, T_)
+            internal = ufl.inner(Pm, ufl.grad(v)) * mat.dx
+            energy = sheet.yarn_energy(kin, fab, args.compression, args.softening) * mat.dx
         if args.bending > 0:
             ds = ufl.Measure("ds", domain=mesh, subdomain_data=sm.facet_tags,
                              metadata={"quadrature_degree": 1})
             Eb = sheet.bending_energy(u, args.bending, symmetry=[(ds(sm.tags["sym_x"]), (1.0, 0, 0)),
                                                                  (ds(sm.tags["sym_y"]), (0, 1.0, 0))])
             internal = internal + ufl.derivative(Eb, u, v)
-            energy = energy + Eb
+            if energy is not None:
+                energy = energy + Eb
         self.internal_form = internal
         gap = args.gap
         holder = args.holder_force > 0
@@ -171,7 +195,8 @@ class Drape:
         fixed = [(facet_dofs(V, sm.facet_tags, sm.tags["sym_x"]), 0),
                  (facet_dofs(V, sm.facet_tags, sm.tags["sym_y"]), 1)]
         self.ex = ExplicitDynamics(
-            u, internal, energy, areal_density_kg_per_m2=sheet.TABLE2_AREAL_DENSITY,
+            u, internal, "work" if incremental else energy,
+            areal_density_kg_per_m2=sheet.TABLE2_AREAL_DENSITY, state=mat if incremental else None,
             cell_stiffness=sheet.membrane_stiffness(mat),
             tools=contacts,
             penalty_factor=args.penalty_factor, slip_velocity_m_per_s=0.01 * args.speed,
@@ -475,7 +500,8 @@ def run(args, out, log):
                        "dt_factor": args.dt_factor, "gravity": not args.no_gravity,
                        "areal_density_kg_per_m2": sheet.TABLE2_AREAL_DENSITY,
                        "dome_radius_m": DOME_RADIUS_M, "cavity_radius_m": args.cavity_radius,
-                       "friction": {"upper": 0.5, "lower": 0.2}, "form": "total",
+                       "friction": {"upper": 0.5, "lower": 0.2}, "form": drape.form,
+                       "increment": getattr(args, "increment", "log"),
                        "params": drape.fab.as_dict()},
             "fe": res, "kinematic": kin_res,
             "history": [r.as_dict() for r in history],

@@ -24,7 +24,13 @@ since then; the solver sums Δt·max|v| over its owned nodes and checks every no
 sum plus |Δx_tool| reaches half the margin (and at every recorded step, for the exact minimum
 gap), so a node left out cannot be in contact: the forces are those of the full check.
 
-Energy accounting (J): internal U (from an energy form), kinetic K, penalty E_pen, friction and
+State: a material with a stored state (the law's incremental form, yarn vectors and forces at
+the quadrature points) is passed as ``state``; its ``commit`` runs once per step, right after the
+internal force at the new position u^n, so the next force is the increment from u^n.
+
+Energy accounting (J): internal U (from an energy form, or with ``energy="work"`` the work of the
+internal force summed by the trapezoidal rule, ½·(f^{n−1} + f^n)·(u^n − u^{n−1}): for a stored
+stress without a potential; it counts from the start, so U = 0 there), kinetic K, penalty E_pen, friction and
 damping dissipation D_f, D_d, gravity work W_g and tool work W_tool; the balance
 W_tool + W_g − (U + K + E_pen + D_f + D_d) is reported. Instability: the kinetic energy exceeds
 100 × max(work put in, ½·M·v_ref²) (energy growth, checked every ``check_every`` steps) or any
@@ -104,7 +110,10 @@ class ExplicitDynamics:
 
     internal_force : UFL linear form in a test function of u's space [N] (e.g. the material's
         internal_work plus bending), assembled every step.
-    energy : UFL scalar form of the stored energy [J] (or None: U reported as NaN).
+    energy : UFL scalar form of the stored energy [J]; "work": the internal force's work since
+        the start (module docstring); None: U reported as NaN.
+    state : None, or an object with ``commit(check_finite=False)`` (a FabricMaterial with
+        form="incremental"), committed once per step after the internal force.
     areal_density_kg_per_m2 : ρ [kg/m²] > 0; mass_scaling ≥ 1 multiplies it (Δt grows as √).
     cell_stiffness : callable -> (n_owned_cells,) current membrane stiffness [N/m] for Δt.
     tools : sequence of ToolContact. penalty_factor : contact penalty k = factor·m·ω_m² (> 0).
@@ -118,7 +127,7 @@ class ExplicitDynamics:
         altitude at the start; 0: check every node at every step.
     """
 
-    def __init__(self, u, internal_force, energy=None, *, areal_density_kg_per_m2,
+    def __init__(self, u, internal_force, energy=None, *, areal_density_kg_per_m2, state=None,
                  cell_stiffness, tools=(), penalty_factor=0.25, slip_velocity_m_per_s=1e-3,
                  damping_per_s=0.0, gravity_m_per_s2=(0.0, 0.0, -9.81), mass_scaling=1.0,
                  fixed=(), dt_factor=0.9, dt_update_every=100, check_every=10,
@@ -153,7 +162,17 @@ class ExplicitDynamics:
         self.bs = V.dofmap.index_map_bs
         self.n_own = V.dofmap.index_map.size_local
         self.form = compat.form(internal_force)
-        self.energy_form = compat.form(energy) if energy is not None else None
+        if isinstance(energy, str) and energy != "work":
+            raise ValueError(f"energy must be a UFL form, 'work' or None, got {energy!r}")
+        self._work_mode = isinstance(energy, str)
+        self.energy_form = compat.form(energy) if energy is not None and not self._work_mode else None
+        if state is not None and not callable(getattr(state, "commit", None)):
+            raise ValueError("state must have a commit(check_finite=...) method (e.g. a "
+                             "FabricMaterial with form='incremental'), or be None")
+        self.state = state
+        self._force_step = None       # step count of the last new-position force evaluation
+        self._W_int = 0.0             # local work of the internal force since the start [J]
+        self._f_prev = self._u_prev = None
         self.f_int = dolfinx.fem.Function(V)
         self._Xall = V.tabulate_dof_coordinates()[:, :3].copy()     # owned + ghost nodes
         self.X0 = self._Xall[:self.n_own]
@@ -255,6 +274,8 @@ class ExplicitDynamics:
         return x.array.reshape(-1, self.bs)[:self.n_own]
 
     def internal_energy(self) -> float:
+        if self._work_mode:
+            return self.comm.allreduce(self._W_int, op=MPI.SUM)
         if self.energy_form is None:
             return float("nan")
         return self.comm.allreduce(dolfinx.fem.assemble_scalar(self.energy_form), op=MPI.SUM)
@@ -266,6 +287,17 @@ class ExplicitDynamics:
         against every tool (else only the candidates where allowed)."""
         x = np.add(self.X0, u_own, out=self._x)
         fint = self.internal_force()
+        if self.step_count != self._force_step:          # a new position u^n (once per step)
+            self._force_step = self.step_count
+            if self._work_mode:
+                if self._f_prev is None:
+                    self._f_prev, self._u_prev = fint.copy(), u_own.copy()
+                else:
+                    self._W_int += 0.5 * float(np.sum((self._f_prev + fint) * (u_own - self._u_prev)))
+                    self._f_prev[:] = fint
+                    self._u_prev[:] = u_own
+            if self.state is not None:
+                self.state.commit(check_finite=False)
         fc, contacts = self._contact(x, v, self.t, full)
         # a = g + (f_c − f_int)/m − c·v, in place (the same operations in the same order)
         a = np.subtract(fc, fint, out=self._a)
