@@ -140,6 +140,48 @@ def test_sheet_comes_to_rest_on_a_plane(comm):
     assert end.min_gap["plate"] == pytest.approx(-9.81 / k_over_m, rel=1e-2)
 
 
+class _Roller(T.Shape):
+    """A shape of one's own, written in the test with ``distance`` only: a solid cylinder of
+    radius r about the line x = xc, z = zc parallel to the y axis (infinitely long)."""
+
+    def __init__(self, r, xc, zc):
+        self.r, self.xc, self.zc = r, xc, zc
+
+    def distance(self, p):
+        q = np.stack([p[:, 0] - self.xc, np.zeros(len(p)), p[:, 2] - self.zc], axis=1)
+        rho = np.linalg.norm(q, axis=1)
+        return rho - self.r, q / rho[:, None]
+
+
+def test_sheet_settles_on_a_shape_of_ones_own(comm):
+    """The solver takes any object with distance(points) -> (d, n): a sheet falls under gravity
+    onto a roller and comes to rest draped over it; the roller carries the weight, no node lies
+    inside it deeper than the penalty's m·g/k, the sheet's centre line touches the roller."""
+    sm, V, u, mat, L, U = make(comm, height=0.0003)
+    roller = T.RigidTool("roller", _Roller(0.01, 0.01, -0.01), friction=0.2)
+    ex = ExplicitDynamics(u, L, U, areal_density_kg_per_m2=RHO, mass_scaling=400.0,
+                          cell_stiffness=sheet.membrane_stiffness(mat), damping_per_s=120.0,
+                          tools=[ToolContact(roller, 0.29e-3)], reference_speed_m_per_s=0.1,
+                          penalty_factor=1e-3)
+    assert not ex.tools[0].tool.gap_bounded_by_motion      # no Lipschitz claim: every node checked
+    end = ex.run(0.2, record_every=5000)[-1]
+    W = ex.total_mass * 9.81
+    # (the edges still creep down by friction-limited slip: 0.09 % off the weight at 0.2 s)
+    assert end.tool_force["roller"][2] == pytest.approx(-W, rel=3e-3)
+    assert end.kinetic < 1e-4 * end.gravity_work and abs(end.balance) < 0.02 * end.gravity_work
+    # (the sheet's tension over the curved roller presses more than its weight: a few μm)
+    assert end.min_gap["roller"] > -1e-5
+    # the nodes on the line x = 10 mm (the roller's crest) rest on it at the offset
+    x = ex.positions()
+    crest = np.abs(ex.X0[:, 0] - 0.01) < 1e-12
+    zmax = comm.allreduce(float(x[crest, 2].max()) if crest.any() else -1.0, op=MPI.MAX)
+    assert zmax == pytest.approx(0.29e-3, abs=1e-5)
+    # and the sheet has bent over it: its free edges x = 0 and 20 mm hang below the crest
+    edge = (np.abs(ex.X0[:, 0]) < 1e-12) | (np.abs(ex.X0[:, 0] - 0.02) < 1e-12)
+    zedge = comm.allreduce(float(x[edge, 2].max()) if edge.any() else -1.0, op=MPI.MAX)
+    assert zedge < -1e-3
+
+
 def _cylinder(u, kappa, axis):
     """Map the flat sheet onto a cylinder of curvature κ bending the ``axis`` coordinate."""
     x = u.function_space.tabulate_dof_coordinates()
