@@ -183,6 +183,37 @@ def test_bad_arguments(comm):
     assert (p.parse_args([]).form, p.parse_args([]).increment) == ("total", "log")
 
 
+def test_liftoff_angle_against_a_numerical_tangent():
+    """The closed-form lift-off of a taut sheet (the reason the FE equator angle stays above the
+    window) against an independent construction: scan the tangent lines of the mid-surface circle
+    R + c/2 and bisect for the one passing at c/2 from the rim corner; the bridge's gap from
+    intersecting a ray at polar angle θ with that line."""
+    R, c, Rc = 0.097, 0.58e-3, 0.100
+    Rm = R + c / 2
+    for g in (0.0007, 0.003):
+        P = np.array([math.sqrt(Rc ** 2 - g ** 2), g])            # (r, z) of the rim corner
+
+        def offset(th):                   # signed distance of P beyond the tangent line at th
+            n = np.array([math.sin(th), math.cos(th)])
+            return float(n @ P) - Rm - c / 2
+        lo, hi = math.radians(60.0), math.radians(89.0)
+        assert offset(lo) < 0 < offset(hi)
+        for _ in range(80):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if offset(mid) < 0 else (lo, mid)
+        th_t = math.degrees(0.5 * (lo + hi))
+        assert H.liftoff_polar_angle_deg(R, c, Rc, g) == pytest.approx(th_t, abs=1e-9)
+        # the ray at polar angle θ meets the tangent line n·x = Rm at |x| = Rm / (n·e_θ)
+        for th in (th_t + 2.0, th_t + 8.0):
+            n = np.array([math.sin(math.radians(th_t)), math.cos(math.radians(th_t))])
+            e = np.array([math.sin(math.radians(th)), math.cos(math.radians(th))])
+            assert H.bridge_gap_m(th, R, c, Rc, g) == pytest.approx(Rm / float(n @ e) - Rm, rel=1e-12)
+        assert H.bridge_gap_m(th_t - 5.0, R, c, Rc, g) == 0.0
+    # the numbers quoted in docs/drape.md
+    assert H.liftoff_polar_angle_deg(R, c, Rc, 0.0007) == pytest.approx(77.0, abs=0.05)
+    assert H.liftoff_polar_angle_deg(R, c, Rc, 0.003) == pytest.approx(75.65, abs=0.05)
+
+
 # ------------------------------------------------------------------- full runs (slow)
 #: measured (docs/drape.md): default n = 25 serial 44.9°, 2 ranks 45.3°, half speed 45.8–46.7°,
 #: n = 50 47.3°, holder 1000 N 45.3–46.8°; fishnet sampled alike 43.6° (n = 25), 42.3° (n = 50)
@@ -227,6 +258,21 @@ def test_full_drape_default_acceptance(comm):
     dome = pol < 80.0
     ref = np.interp(np.radians(pol[dome]) * H.DOME_RADIUS_M, s, np.minimum(a, 180 - a))
     assert np.max(np.abs(np.asarray(d["angle_deg"])[dome] - ref)) < 3.0
+
+
+@pytest.mark.slow
+def test_full_drape_sheet_bridges_the_corner(comm):
+    """The reason for the equator angle, measured: past the closed-form lift-off angle + 3° the
+    draped diagonal's nodes stand off the dome as the straight bridge does (within 0.5 mm; they
+    are 0.5–3 mm off), while the fishnet lies on the mould by construction. (Default mesh: one
+    or two nodes there; n = 35 gives 0.905 / 2.567 mm against the bridge's 0.956 / 2.48 mm.)"""
+    g = _full_run(comm)["diagonal_nodes"]
+    th_t = H.liftoff_polar_angle_deg(H.DOME_RADIUS_M, 0.58e-3, H.CAVITY_RADIUS_M, H.FLANGE_GAP_M)
+    pol = np.asarray(g["polar_angle_deg"])
+    past = pol > th_t + 3.0
+    assert past.sum() >= 1
+    gap, bridge = np.asarray(g["gap_to_dome_m"])[past], np.asarray(g["bridge_gap_m"])[past]
+    assert np.all(gap > 0.3e-3) and np.all(np.abs(gap - bridge) < 0.5e-3)
 
 
 @pytest.mark.slow

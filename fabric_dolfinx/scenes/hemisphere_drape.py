@@ -291,6 +291,10 @@ class Drape:
         if self.comm.rank == 0:
             ref, cur, ang = data
             out = drape_measures(ref, cur, ang, DOME_RADIUS_M, self.c)
+            out["diagonal_nodes"] = diagonal_node_gaps(ref, cur, DOME_RADIUS_M, self.c,
+                                                       self.args.cavity_radius, self.args.gap)
+            out["liftoff_polar_angle_deg"] = liftoff_polar_angle_deg(
+                DOME_RADIUS_M, self.c, self.args.cavity_radius, self.args.gap)
             out["cells"] = {"reference": ref, "current": cur, "angle_deg": ang}
         out = self.comm.bcast(out, root=0)
         out["penetration_max_mm"] = {k: max(0.0, -g) * 1e3 for k, g in end.min_gap.items()}
@@ -357,6 +361,43 @@ def drape_measures(ref, cur, ang, R, c):
                          "angle_deg": mids_ang}}
 
 
+def liftoff_polar_angle_deg(R, c, cavity_radius, flange_gap) -> float:
+    """Polar angle [deg] where a taut sheet's mid-surface leaves the dome (closed form).
+
+    The mid-surface lies at R + c/2 on the dome and passes the cavity's rim corner, the point
+    P = (√(Rc² − g²), g) in a meridian plane, at c/2 (the sheet wraps under it). In tension the
+    meridian between is the straight line tangent to the circle R + c/2 at polar angle θ_t and
+    at c/2 from P on the dome's side: n(θ_t)·P = R + c, so θ_t = polar(P) − acos((R + c)/|P|).
+    (The 2D meridian picture: a diagonal's meridian is not a geodesic of the bridge, but the
+    bridge is a cone about the axis, so every meridian is a straight generator.)"""
+    r_p = math.sqrt(cavity_radius ** 2 - flange_gap ** 2)
+    P = math.hypot(r_p, flange_gap)
+    return math.degrees(math.atan2(r_p, flange_gap) - math.acos((R + c) / P))
+
+
+def bridge_gap_m(polar_deg, R, c, cavity_radius, flange_gap):
+    """Gap [m] between the straight bridge of :func:`liftoff_polar_angle_deg` and the dome's
+    mid-surface sphere R + c/2 at polar angle θ: (R + c/2)·(1/cos(θ − θ_t) − 1); 0 above θ_t."""
+    th_t = liftoff_polar_angle_deg(R, c, cavity_radius, flange_gap)
+    d = np.radians(np.maximum(np.asarray(polar_deg, dtype=float) - th_t, 0.0))
+    return (R + 0.5 * c) * (1.0 / np.cos(d) - 1.0)
+
+
+def diagonal_node_gaps(ref, cur, R, c, cavity_radius, flange_gap):
+    """The draped diagonal's nodes (reference x = y) up to the cavity's rim, sorted by polar
+    angle: polar angle [deg], gap of the node to the dome's mid-surface sphere |x| − (R + c/2)
+    [m], and the closed-form straight bridge's gap at the same polar angle [m]."""
+    X = cur.reshape(-1, 3)[np.abs(ref.reshape(-1, 3)[:, 0] - ref.reshape(-1, 3)[:, 1]) < 1e-9]
+    X = np.unique(np.round(X, 12), axis=0)
+    r = np.hypot(X[:, 0], X[:, 1])
+    X = X[r <= math.sqrt(cavity_radius ** 2 - flange_gap ** 2) + c]
+    pol = np.degrees(np.arctan2(np.hypot(X[:, 0], X[:, 1]), X[:, 2]))
+    o = np.argsort(pol)
+    pol, X = pol[o], X[o]
+    return {"polar_angle_deg": pol, "gap_to_dome_m": np.linalg.norm(X, axis=1) - (R + 0.5 * c),
+            "bridge_gap_m": bridge_gap_m(pol, R, c, cavity_radius, flange_gap)}
+
+
 # ------------------------------------------------------------------------------------ plots
 def _mirror(P):
     """The four symmetric copies of plan points (..., 2)."""
@@ -420,8 +461,8 @@ def plots(out, res, net, history, args):
     fig.savefig(out / "edge_profile.png", dpi=110)
     plt.close(fig)
 
-    # yarn angle along the diagonal
-    fig, ax = plt.subplots(figsize=(6, 4))
+    # yarn angle along the diagonal; the sheet's gap to the dome near its foot
+    fig, (ax, axg) = plt.subplots(1, 2, figsize=(11, 4), gridspec_kw={"width_ratios": [3, 2]})
     d = res["diagonal"]
     R = DOME_RADIUS_M
     r = np.asarray(d["plan_radius_m"])             # the fishnet's meridian arc: on the dome
@@ -433,6 +474,18 @@ def plots(out, res, net, history, args):
     ax.set_xlabel("meridian arc from the apex on the diagonal (on the base: πR/2 + r − R) [mm]")
     ax.set_ylabel("yarn angle [deg]")
     ax.legend()
+    g = res["diagonal_nodes"]
+    pol = np.asarray(g["polar_angle_deg"])
+    axg.plot(pol, np.asarray(g["gap_to_dome_m"]) * 1e3, "o", ms=3, label="FE diagonal nodes")
+    th = np.linspace(60.0, math.degrees(math.atan2(args.cavity_radius, args.gap)), 200)  # to the rim
+    axg.plot(th, bridge_gap_m(th, R, P.table2_drape().thickness_m, args.cavity_radius, args.gap) * 1e3, "-",
+             label=f"straight bridge from θ_t = {res['liftoff_polar_angle_deg']:.1f}°")
+    axg.axhline(0.0, color="k", lw=0.6)
+    axg.set_xlim(60.0, 91.0)
+    axg.set_xlabel("polar angle [deg]")
+    axg.set_ylabel("gap of the mid-surface to the dome [mm]")
+    axg.set_title("the sheet leaves the dome (fishnet: 0)", fontsize=10)
+    axg.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "diagonal_angle.png", dpi=110)
     plt.close(fig)

@@ -1,0 +1,73 @@
+"""Mesh study of the drape: the equator angle on the diagonal against the cell size.
+
+Runs the default hemisphere drape (serial) at several mesh sizes n (2n² triangles on the quarter
+blank), or reads the results.json of runs made before, and charts the FE equator angle, the
+fishnet sampled as the FE is at the same spacing, the fishnet's dome-side limit and the paper's
+window against the cell size; prints a table. The large meshes are slow (n = 50: ~6 min,
+n = 100: ~1 h on these machines).
+
+    python3 benchmarks/drape_mesh.py [--n 12 18 25 35 50] [--runs benchmarks/out/drape_mesh]
+                                     [--out docs/img/drape_mesh.png] [--reuse]
+"""
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from fabric_dolfinx import post  # noqa: E402
+
+
+def run(n: int, out: Path, reuse: bool) -> dict:
+    res = out / "results.json"
+    if not (reuse and res.exists()):
+        cmd = [sys.executable, "-m", "fabric_dolfinx", "run", "hemisphere-drape", "--n", str(n),
+               "--frames", "0", "--out", str(out)]
+        print(" ".join(cmd), flush=True)
+        subprocess.run(cmd, check=True, cwd=ROOT)
+    return json.loads(res.read_text())
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, nargs="+", default=[12, 18, 25, 35, 50])
+    ap.add_argument("--runs", type=Path, default=ROOT / "benchmarks" / "out" / "drape_mesh",
+                    help="one folder n<N> per run")
+    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "img" / "drape_mesh.png")
+    ap.add_argument("--reuse", action="store_true", help="read results.json where it exists")
+    a = ap.parse_args()
+    rows = []
+    for n in sorted(a.n):
+        r = run(n, a.runs / f"n{n}", a.reuse)
+        fe, kin = r["fe"], r["kinematic"]
+        rows.append((n, 160.0 / n, fe["equator_diagonal_angle_deg"], kin["equator_sampled_like_fe_deg"],
+                     kin["equator_diagonal_angle_deg"], fe["steps"], fe["wall_time_s"]))
+    print(f"{'n':>4} {'h [mm]':>7} {'FE [deg]':>9} {'fishnet alike':>14} {'steps':>7} {'wall [s]':>9}")
+    for n, h, eq, alike, lim, steps, wall in rows:
+        print(f"{n:4d} {h:7.2f} {eq:9.2f} {alike:14.2f} {steps:7d} {wall:9.1f}")
+    for (n0, _, e0, *_), (n1, _, e1, *_) in zip(rows, rows[1:]):
+        print(f"n = {n0} -> {n1}: change {e1 - e0:+.2f} deg")
+    plt = post.plt()
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    h = [r[1] for r in rows]
+    ax.axhspan(34.0, 39.0, color="0.9", label="issue's window 34–39°")
+    ax.plot(h, [r[2] for r in rows], "o-", label="FE (explicit, holder 300 N)")
+    ax.plot(h, [r[3] for r in rows], "s--", label="fishnet sampled as the FE is")
+    ax.axhline(rows[0][4], color="k", lw=0.8, ls=":", label=f"fishnet, dome-side limit {rows[0][4]:.2f}°")
+    for n, hh, eq, *_ in rows:
+        ax.annotate(f"n={n}", (hh, eq), textcoords="offset points", xytext=(4, 4), fontsize=8)
+    ax.set_xlabel("cell size h = 160 mm / n [mm]")
+    ax.set_ylabel("yarn angle at the equator, diagonal [deg]")
+    ax.set_title("Hemisphere drape: equator angle against the mesh")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(a.out, dpi=110)
+    print(f"wrote {a.out}")
+
+
+if __name__ == "__main__":
+    main()
