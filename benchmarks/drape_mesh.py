@@ -63,10 +63,7 @@ def main():
     ax.set_ylabel("yarn angle at the equator, diagonal [deg]")
     ax.set_title("Hemisphere drape: equator angle against the mesh")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    a.out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(a.out, dpi=110)
-    print(f"wrote {a.out}")
+    print(f"wrote {post.save_figure(fig, a.out)}")
 
 
 if __name__ == "__main__":

@@ -93,10 +93,7 @@ def main():
     ax.set_title("drape: equator angle under small path changes (Δt factor 0.7–0.9, half speed)",
                  fontsize=9)
     ax.legend(fontsize=8, loc="lower right")
-    fig.tight_layout()
-    a.out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(a.out, dpi=110)
-    print(f"wrote {a.out}")
+    print(f"wrote {post.save_figure(fig, a.out)}")
 
 
 if __name__ == "__main__":

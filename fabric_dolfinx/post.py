@@ -90,6 +90,17 @@ def plt():
     return pyplot
 
 
+def save_figure(fig, path, dpi=110):
+    """tight_layout, create the folder, write the PNG, close the figure; returns the path."""
+    from pathlib import Path
+    path = Path(path)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt().close(fig)
+    return path
+
+
 class Progress:
     """One line per step on rank 0 (step, load, iterations, wall time); silent when quiet."""
 
