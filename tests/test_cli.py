@@ -81,6 +81,25 @@ def test_uniaxial_stretch_explicit_dynamic_relaxation(outdir):
     assert cli.main(["run", "uniaxial-stretch", "--out", str(out), "--solver", "explicit"]) == 2
 
 
+@pytest.mark.parametrize("form", ["incremental", "single-frame"])
+def test_uniaxial_stretch_explicit_with_stored_state(outdir, form):
+    """The stored-state forms under the explicit solver, committed every step: log increments
+    reach the closed-form stretch to round-off; the single-frame port's linear increments sum
+    to ln λ to first order in the step (2e-4 measured). Without the per-step commit the
+    single-frame stress would be one linear increment from the reference, Ẽ·(λ − 1) instead of
+    Ẽ·ln λ: 2.4 % off."""
+    out = Path(outdir) / f"explicit-{form}"
+    rc = cli.main(["run", "uniaxial-stretch", "--out", str(out), "--quiet", "--solver", "explicit",
+                   "--cell", "triangle", "--n", "4", "--stretch", "1.05", "--form", form])
+    assert rc == 0
+    MPI.COMM_WORLD.barrier()
+    err = json.loads((out / "results.json").read_text())["final"]["relative_error"]
+    if form == "incremental":
+        assert err < 1e-10
+    else:
+        assert 1e-6 < err < 1e-3
+
+
 @pytest.mark.serial
 def test_add_the_law_to_an_existing_model_in_few_lines(tmp_path):
     demo = ROOT / "demos" / "add_to_your_model.py"

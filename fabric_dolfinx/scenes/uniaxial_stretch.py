@@ -160,7 +160,9 @@ def _run_explicit(args, out, log):
     c_wave = math.sqrt(fab.warp_rigidity_N / abs(fab.weft0_m[1]) / rho)
     T1 = 4.0 * L / c_wave
     v_ref = 10.0 * L * (args.stretch - 1.0) / (5.0 * T1)
+    # the stored-state forms are committed by the solver once per step
     ex = ExplicitDynamics(u, f_int, areal_density_kg_per_m2=rho,
+                          state=None if args.form == "total" else mat,
                           cell_stiffness=sheet.membrane_stiffness(mat), damping_per_s=2 * math.pi / T1,
                           gravity_m_per_s2=(0.0, 0.0, 0.0), fixed=fixed, reference_speed_m_per_s=v_ref)
     chunks = 400
