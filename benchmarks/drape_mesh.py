@@ -18,7 +18,18 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from fabric_dolfinx import post  # noqa: E402
+import numpy as np  # noqa: E402
+
+from fabric_dolfinx import kinematic, post  # noqa: E402
+from fabric_dolfinx.scenes import hemisphere_drape as H  # noqa: E402
+
+
+def fishnet_at_liftoff_deg() -> float:
+    """The fishnet's diagonal angle at the closed-form lift-off polar angle of a taut sheet
+    (1 mm net): where a sheet that bridges the corner stops shearing."""
+    th = H.liftoff_polar_angle_deg(H.DOME_RADIUS_M, 0.58e-3, H.CAVITY_RADIUS_M, H.FLANGE_GAP_M)
+    s, a = kinematic.fishnet_drape(spacing_m=0.001).diagonal()
+    return th, float(np.interp(np.radians(th) * H.DOME_RADIUS_M, s, np.minimum(a, 180.0 - a)))
 
 
 def run(n: int, out: Path, reuse: bool) -> dict:
@@ -56,7 +67,11 @@ def main():
     ax.axhspan(34.0, 39.0, color="0.9", label="issue's window 34–39°")
     ax.plot(h, [r[2] for r in rows], "o-", label="FE (explicit, holder 300 N)")
     ax.plot(h, [r[3] for r in rows], "s--", label="fishnet sampled as the FE is")
-    ax.axhline(rows[0][4], color="k", lw=0.8, ls=":", label=f"fishnet, dome-side limit {rows[0][4]:.2f}°")
+    ax.axhline(rows[0][4], color="k", lw=0.8, ls=":", label=f"fishnet at the equator {rows[0][4]:.2f}°")
+    th_t, lift = fishnet_at_liftoff_deg()
+    print(f"fishnet at the lift-off polar angle {th_t:.2f} deg: {lift:.2f} deg")
+    ax.axhline(lift, color="C0", lw=0.8, ls="-.",
+               label=f"fishnet at the taut sheet's lift-off ({th_t:.1f}°): {lift:.2f}°")
     for n, hh, eq, *_ in rows:
         ax.annotate(f"n={n}", (hh, eq), textcoords="offset points", xytext=(4, 4), fontsize=8)
     ax.set_xlabel("cell size h = 160 mm / n [mm]")

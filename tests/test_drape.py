@@ -116,6 +116,27 @@ def test_quick_drape_incremental_form_equals_the_total_form(comm):
     assert abs(b.balance - a.balance) < 1e-5 * a.tool_work
 
 
+def test_hold_damping_brings_the_sheet_to_rest(comm, quick):
+    """Dynamic relaxation in the hold: with --hold-damping 400/s instead of the stroke's 40/s the
+    quick drape ends nearer rest (K/U reported in the results); the stroke is the same run up to
+    the tool's stop, and the energy balance still closes (the damping work is counted)."""
+    d0, res0 = quick
+    d = H.Drape(args(**QUICK, hold_damping=400.0), comm)
+    d.run()
+    res = d.results()
+    assert d.ex.damping == 400.0
+    k0, k1 = res0["kinetic_over_internal_end"], res["kinetic_over_internal_end"]
+    assert math.isfinite(k0) and k1 < 0.2 * k0
+    assert res["energy_balance_rel_tool_work"] < 0.05
+    # up to the tool's stop both runs are the same
+    t_stop = d.upper.motion.duration_s
+    a = [r for r in d0.history if r.t <= t_stop - 1e-12]
+    b = [r for r in d.history if r.t <= t_stop - 1e-12]
+    assert len(a) > 5 and [(r.step, r.internal, r.kinetic) for r in a] == [(r.step, r.internal, r.kinetic) for r in b]
+    with pytest.raises(ValueError, match="--hold-damping"):
+        H.Drape(args(**QUICK, hold_damping=-1.0), comm)
+
+
 def test_contact_candidates_change_nothing(comm):
     """Contact candidates (default margin) against a full check of every node at every step
     (--contact-margin 0): the same history, bitwise, over 1500 steps of the quick drape (the
@@ -262,10 +283,11 @@ def test_full_drape_default_acceptance(comm):
 
 @pytest.mark.slow
 def test_full_drape_sheet_bridges_the_corner(comm):
-    """The reason for the equator angle, measured: past the closed-form lift-off angle + 3° the
-    draped diagonal's nodes stand off the dome as the straight bridge does (within 0.5 mm; they
-    are 0.5–3 mm off), while the fishnet lies on the mould by construction. (Default mesh: one
-    or two nodes there; n = 35 gives 0.905 / 2.567 mm against the bridge's 0.956 / 2.48 mm.)"""
+    """At the end of the default drape (the sheet still moving, K/U ~ 2: docs/drape.md) past
+    the closed-form lift-off angle + 3° the draped diagonal's nodes stand off the dome as the
+    straight bridge does (within 0.5 mm; they are 0.5–3 mm off), while the fishnet lies on the
+    mould by construction. (Default mesh: one or two nodes there; n = 35 gives 0.905 / 2.567 mm
+    against the bridge's 0.956 / 2.48 mm.) At rest (--hold-damping) they touch the dome."""
     g = _full_run(comm)["diagonal_nodes"]
     th_t = H.liftoff_polar_angle_deg(H.DOME_RADIUS_M, 0.58e-3, H.CAVITY_RADIUS_M, H.FLANGE_GAP_M)
     pol = np.asarray(g["polar_angle_deg"])

@@ -63,6 +63,9 @@ def add_arguments(p):
     p.add_argument("--hold", type=float, default=0.01, help="hold after closing [s], default 0.01")
     p.add_argument("--mass-scaling", type=float, default=25.0, help="mass scaling factor >= 1, default 25")
     p.add_argument("--damping", type=float, default=20.0, help="mass-proportional damping [1/s], default 20")
+    p.add_argument("--hold-damping", type=float, default=None,
+                   help="damping during the hold [1/s] (dynamic relaxation towards rest); "
+                        "default: --damping")
     p.add_argument("--bending", type=float, default=sheet.TABLE2_BENDING_RIGIDITY_NM,
                    help="bending rigidity [N·m], 0 = membrane only; default 2e-4")
     p.add_argument("--compression", choices=sheet.COMPRESSION, default="full",
@@ -115,6 +118,9 @@ def _check(args):
         raise ValueError(f"--mass-scaling must be >= 1, got {args.mass_scaling}")
     if args.bending < 0 or args.damping < 0:
         raise ValueError("--bending and --damping must be >= 0")
+    hd = getattr(args, "hold_damping", None)
+    if hd is not None and not (math.isfinite(hd) and hd >= 0):
+        raise ValueError(f"--hold-damping must be >= 0 [1/s], got {hd}")
     if not (0 < args.dt_factor <= 4):
         raise ValueError(f"--dt-factor must be in (0, 4], got {args.dt_factor}")
     form = getattr(args, "form", "total")
@@ -233,7 +239,12 @@ class Drape:
                 xf.write_function(self.u, r.t)
                 xf.write_function(self.angle_dg0, r.t)
                 frames.append(r.t)
+        hold_damping = getattr(a, "hold_damping", None)
         try:
+            if hold_damping is not None and hold_damping != ex.damping:
+                # the stroke with the drape's damping, then the hold with its own
+                ex.run(self.upper.motion.duration_s, record_every=rec_every, on_record=on_record)
+                ex.damping = hold_damping
             self.history = ex.run(self.t_end, record_every=rec_every, on_record=on_record)
         except ExplicitInstability:
             # keep the last state for inspection (collective: every rank raises at the same step)
@@ -304,6 +315,9 @@ class Drape:
         out["dt_s"] = {"initial": self.dt0, "initial_estimate": self.dt_est0, "final": ex.dt,
                        "final_estimate": ex.dt_estimate}
         out["steps"] = ex.step_count
+        # at rest? K/U at the end (a quasi-static result wants it small; the default drape
+        # ends at K/U ~ 2, most of K in the clamped flange: docs/drape.md)
+        out["kinetic_over_internal_end"] = end.kinetic / end.internal if end.internal > 0 else float("nan")
         out["wall_time_s"] = self.wall
         out["time_per_step_ms"] = 1e3 * self.wall / max(1, ex.step_count)
         out["assembly_per_step_ms"] = 1e3 * ex.timing["assemble_s"] / max(1, ex.step_count)
@@ -545,9 +559,15 @@ def run(args, out, log):
     log(f"FE: equator {res['equator_diagonal_angle_deg']:.2f} deg, apex {res['apex_angle_deg']:.2f} deg, "
         f"flange min {res['min_angle_flange_deg']:.2f} deg; {res['steps']} steps in {res['wall_time_s']:.1f} s "
         f"({res['time_per_step_ms']:.3f} ms/step, bare assembly {1e3 * bare:.3f} ms)")
+    if res["kinetic_over_internal_end"] > 0.1:
+        log(f"note: the sheet is not at rest at the end (kinetic / internal energy = "
+            f"{res['kinetic_over_internal_end']:.3g}): the angles are those of a moving sheet; a "
+            f"longer --hold with --hold-damping (e.g. 400/s) relaxes it, see docs/drape.md")
     return {"config": {"n": args.n, "num_cells": 2 * args.n ** 2, "speed_m_per_s": args.speed,
                        "ramp_s": args.ramp, "hold_s": args.hold, "mass_scaling": args.mass_scaling,
                        "damping_per_s": args.damping, "bending_rigidity_Nm": args.bending,
+                       "hold_damping_per_s": (args.damping if getattr(args, "hold_damping", None) is None
+                                              else args.hold_damping),
                        "compression": args.compression, "softening": args.softening,
                        "gap_m": args.gap, "penalty_factor": args.penalty_factor,
                        "dt_factor": args.dt_factor, "gravity": not args.no_gravity,
