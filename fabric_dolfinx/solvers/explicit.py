@@ -29,10 +29,11 @@ the quadrature points) is passed as ``state``; its ``commit`` runs once per step
 internal force at the new position u^n, so the next force is the increment from u^n.
 
 Energy accounting (J): internal U (from an energy form, or with ``energy="work"`` the work of the
-internal force summed by the trapezoidal rule, ½·(f^{n−1} + f^n)·(u^n − u^{n−1}): for a stored
-stress without a potential; it counts from the start, so U = 0 there), kinetic K, penalty E_pen, friction and
-damping dissipation D_f, D_d, gravity work W_g and tool work W_tool; the balance
-W_tool + W_g − (U + K + E_pen + D_f + D_d) is reported. Instability: the kinetic energy exceeds
+internal force summed by the trapezoidal rule, ½·(f^{n−1} + f^n)·(u^n − u^{n−1}), for a stored
+stress without a potential: it counts from the start, so U = 0 there, and from one force
+evaluation per step: a change of u made by hand between runs is not counted), kinetic K,
+penalty E_pen, friction and damping dissipation D_f, D_d, gravity work W_g and tool work
+W_tool; the balance W_tool + W_g − (U + K + E_pen + D_f + D_d) is reported. Instability: the kinetic energy exceeds
 100 × max(work put in, ½·M·v_ref²) (energy growth, checked every ``check_every`` steps) or any
 value is non-finite; :class:`ExplicitInstability` names Δt and the estimate.
 """
