@@ -117,21 +117,23 @@ def test_quick_drape_incremental_form_equals_the_total_form(comm):
 
 
 def test_hold_damping_brings_the_sheet_to_rest(comm, quick):
-    """Dynamic relaxation in the hold: with --hold-damping 400/s instead of the stroke's 40/s the
-    quick drape ends nearer rest (K/U reported in the results); the stroke is the same run up to
-    the tool's stop, and the energy balance still closes (the damping work is counted)."""
+    """Dynamic relaxation in the hold: with --hold-damping 1000/s instead of the stroke's 40/s the
+    quick drape ends near rest (K/U reported in the results: 0.007 against 1.9 measured); the
+    stroke is the same run up to the tool's stop, and the energy balance still closes (the
+    damping work is counted)."""
     d0, res0 = quick
-    d = H.Drape(args(**QUICK, hold_damping=400.0), comm)
+    d = H.Drape(args(**QUICK, hold_damping=1000.0), comm)
     d.run()
     res = d.results()
-    assert d.ex.damping == 400.0
+    assert d.ex.damping == 1000.0
     k0, k1 = res0["kinetic_over_internal_end"], res["kinetic_over_internal_end"]
-    assert math.isfinite(k0) and k1 < 0.2 * k0
+    assert k0 > 0.5 and k1 < 0.05
     assert res["energy_balance_rel_tool_work"] < 0.05
-    # up to the tool's stop both runs are the same
-    t_stop = d.upper.motion.duration_s
-    a = [r for r in d0.history if r.t <= t_stop - 1e-12]
-    b = [r for r in d.history if r.t <= t_stop - 1e-12]
+    # up to the tool's stop both runs are the same (the split run's closing record at the stop
+    # itself estimates v^{n+½}, so it is left out with a margin of two steps)
+    t_stop = d.upper.motion.duration_s - 2.0 * d.ex.dt
+    a = [r for r in d0.history if r.t < t_stop]
+    b = [r for r in d.history if r.t < t_stop]
     assert len(a) > 5 and [(r.step, r.internal, r.kinetic) for r in a] == [(r.step, r.internal, r.kinetic) for r in b]
     with pytest.raises(ValueError, match="--hold-damping"):
         H.Drape(args(**QUICK, hold_damping=-1.0), comm)
