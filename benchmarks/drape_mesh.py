@@ -24,9 +24,9 @@ from fabric_dolfinx import kinematic, post  # noqa: E402
 from fabric_dolfinx.scenes import hemisphere_drape as H  # noqa: E402
 
 
-def fishnet_at_liftoff_deg() -> float:
-    """The fishnet's diagonal angle at the closed-form lift-off polar angle of a taut sheet
-    (1 mm net): where a sheet that bridges the corner stops shearing."""
+def fishnet_at_liftoff_deg():
+    """(θ_t, angle) [deg]: the closed-form lift-off polar angle of a taut sheet and the fishnet's
+    diagonal angle there (1 mm net): where a sheet that bridges the corner stops shearing."""
     th = H.liftoff_polar_angle_deg(H.DOME_RADIUS_M, 0.58e-3, H.CAVITY_RADIUS_M, H.FLANGE_GAP_M)
     s, a = kinematic.fishnet_drape(spacing_m=0.001).diagonal()
     return th, float(np.interp(np.radians(th) * H.DOME_RADIUS_M, s, np.minimum(a, 180.0 - a)))
