@@ -157,8 +157,12 @@ class Drape:
         u = dolfinx.fem.Function(V, name="displacement_m")
         self.u = u
         self.form = getattr(args, "form", "total")
+        self.increment = getattr(args, "increment", "log")
+        hd = getattr(args, "hold_damping", None)
+        #: damping of the hold phase [1/s] (the stroke's unless --hold-damping is given)
+        self.hold_damping = args.damping if hd is None else hd
         incremental = self.form == "incremental"
-        mat = FabricMaterial(mesh, fab, u, form=self.form, increment=getattr(args, "increment", "log"))
+        mat = FabricMaterial(mesh, fab, u, form=self.form, increment=self.increment)
         self.mat = mat
         v = ufl.TestFunction(V)
         kin = mat.kin
@@ -239,12 +243,11 @@ class Drape:
                 xf.write_function(self.u, r.t)
                 xf.write_function(self.angle_dg0, r.t)
                 frames.append(r.t)
-        hold_damping = getattr(a, "hold_damping", None)
         try:
-            if hold_damping is not None and hold_damping != ex.damping:
+            if self.hold_damping != ex.damping:
                 # the stroke with the drape's damping, then the hold with its own
                 ex.run(self.upper.motion.duration_s, record_every=rec_every, on_record=on_record)
-                ex.damping = hold_damping
+                ex.damping = self.hold_damping
             self.history = ex.run(self.t_end, record_every=rec_every, on_record=on_record)
         except ExplicitInstability:
             # keep the last state for inspection (collective: every rank raises at the same step)
@@ -566,15 +569,14 @@ def run(args, out, log):
     return {"config": {"n": args.n, "num_cells": 2 * args.n ** 2, "speed_m_per_s": args.speed,
                        "ramp_s": args.ramp, "hold_s": args.hold, "mass_scaling": args.mass_scaling,
                        "damping_per_s": args.damping, "bending_rigidity_Nm": args.bending,
-                       "hold_damping_per_s": (args.damping if getattr(args, "hold_damping", None) is None
-                                              else args.hold_damping),
+                       "hold_damping_per_s": drape.hold_damping,
                        "compression": args.compression, "softening": args.softening,
                        "gap_m": args.gap, "penalty_factor": args.penalty_factor,
                        "dt_factor": args.dt_factor, "gravity": not args.no_gravity,
                        "areal_density_kg_per_m2": sheet.TABLE2_AREAL_DENSITY,
                        "dome_radius_m": DOME_RADIUS_M, "cavity_radius_m": args.cavity_radius,
                        "friction": {"upper": 0.5, "lower": 0.2}, "form": drape.form,
-                       "increment": getattr(args, "increment", "log"),
+                       "increment": drape.increment,
                        "params": drape.fab.as_dict()},
             "fe": res, "kinematic": kin_res,
             "history": [r.as_dict() for r in history],
