@@ -38,7 +38,10 @@ def run(n: int, out: Path, reuse: bool) -> dict:
         cmd = [sys.executable, "-m", "fabric_dolfinx", "run", "hemisphere-drape", "--n", str(n),
                "--frames", "0", "--out", str(out)]
         print(" ".join(cmd), flush=True)
-        subprocess.run(cmd, check=True, cwd=ROOT)
+        rc = subprocess.run(cmd, cwd=ROOT).returncode
+        if rc != 0:                   # e.g. 4: unstable or collapsing time step (the CLI says why)
+            print(f"n = {n}: the drape stopped (exit code {rc}); left out of the chart", flush=True)
+            return None
     return json.loads(res.read_text())
 
 
@@ -53,6 +56,8 @@ def main():
     rows = []
     for n in sorted(a.n):
         r = run(n, a.runs / f"n{n}", a.reuse)
+        if r is None:
+            continue
         fe, kin = r["fe"], r["kinematic"]
         rows.append((n, 160.0 / n, fe["equator_diagonal_angle_deg"], kin["equator_sampled_like_fe_deg"],
                      kin["equator_diagonal_angle_deg"], fe["steps"], fe["wall_time_s"]))
@@ -65,7 +70,7 @@ def main():
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     h = [r[1] for r in rows]
     ax.axhspan(34.0, 39.0, color="0.9", label="issue's window 34–39°")
-    ax.plot(h, [r[2] for r in rows], "o-", label="FE (explicit, holder 300 N)")
+    ax.plot(h, [r[2] for r in rows], "o-", label="FE (explicit, the scene's defaults)")
     ax.plot(h, [r[3] for r in rows], "s--", label="fishnet sampled as the FE is")
     ax.axhline(rows[0][4], color="k", lw=0.8, ls=":", label=f"fishnet at the equator {rows[0][4]:.2f}°")
     th_t, lift = fishnet_at_liftoff_deg()

@@ -14,8 +14,12 @@ the test measures it. Symmetry planes: a facet on the plane x = 0 (normal e) sha
 the mirror cell, whose normal is the reflection of n; the quarter model keeps half of that hinge:
 ∫ (B / h) · (n·e)² ds with h = 2A/|F|.
 
-Bending rigidity chosen for the Table 2 E-glass plain weave: B = 2e-4 N·m (0.2 N·mm), of the order
-of cantilever (Peirce) measurements on dry E-glass plain weaves of 0.5–0.8 kg/m² (1e-4–1e-3 N·m).
+Two bending rigidities for the Table 2 E-glass plain weave:
+- dry fabric, B = 2e-4 N·m (0.2 N·mm), of the order of cantilever (Peirce) measurements on dry
+  E-glass plain weaves of 0.5–0.8 kg/m² (1e-4–1e-3 N·m): the fibres slide past each other;
+- the shell's, :func:`shell_bending_rigidities_Nm`: what a shell whose material is the law
+  carries, as the paper's S3R shells do (the stress of Eq. 25 integrated through the
+  thickness): B = Ẽa·c²/(12·s) = 0.404 N·m for Table 2, 2000 × the dry value.
 Areal density: 0.8 kg/m² (a 0.58 mm E-glass plain weave; not given by the paper).
 
 Compression: yarns can carry full compression (the law as published), none, or a softened one
@@ -32,6 +36,22 @@ from . import law
 TABLE2_BENDING_RIGIDITY_NM = 2.0e-4
 TABLE2_AREAL_DENSITY = 0.8
 COMPRESSION = ("full", "none", "softened")
+
+
+def shell_bending_rigidities_Nm(params) -> tuple:
+    """Bending rigidities [N·m] about the warp and the weft of a shell made of the law's material.
+
+    Along a yarn the law's stress is σ = Ẽa·ε/(s·c) (Eq. 25's leading term; s the spacing of the
+    other family, c the thickness), so a curvature κ, ε = κ·z through the thickness, gives the
+    moment ∫ σ·z dz = Ẽa·c²/(12·s)·κ per unit width: B_warp = Ẽa·c²/(12·|b̃0|),
+    B_weft = Ẽg·c²/(12·|ã0|). This is the bending a shell element with the law as its material
+    (the paper's S3R shells, through-thickness integration) carries; a dry fabric is far softer
+    (``TABLE2_BENDING_RIGIDITY_NM``)."""
+    c = params.thickness_m
+    a = float(np.linalg.norm(params.warp0_m))
+    b = float(np.linalg.norm(params.weft0_m))
+    return (params.warp_rigidity_N * c ** 2 / (12.0 * b),
+            params.weft_rigidity_N * c ** 2 / (12.0 * a))
 
 
 def current_normal(u, t1, t2):

@@ -24,8 +24,10 @@ def args(**kw):
 
 
 #: reduced-cost variant: 8 × 8 squares (128 triangles), faster tool, more mass scaling, a 3 mm
-#: flange gap (the coarse sheet, wrinkled, would be crushed in the default 0.7 mm gap)
-QUICK = dict(n=8, speed=4.0, ramp=0.004, hold=0.01, mass_scaling=100.0, damping=40.0, gap=0.003)
+#: flange gap (the coarse sheet, wrinkled, would be crushed in the default 0.7 mm gap), a short
+#: hold at the stroke's damping (it ends moving: the hold-damping test relaxes it)
+QUICK = dict(n=8, speed=4.0, ramp=0.004, hold=0.01, mass_scaling=100.0, damping=40.0, gap=0.003,
+             hold_damping=40.0)
 
 
 def test_blank_mesh_follows_the_yarns(comm):
@@ -118,16 +120,16 @@ def test_quick_drape_incremental_form_equals_the_total_form(comm):
 
 def test_hold_damping_brings_the_sheet_to_rest(comm, quick):
     """Dynamic relaxation in the hold: with --hold-damping 1000/s instead of the stroke's 40/s the
-    quick drape ends near rest (K/U reported in the results: 0.007 against 1.9 measured); the
+    quick drape ends near rest (K/U reported in the results: 0.2 without); the
     stroke is the same run up to the tool's stop, and the energy balance still closes (the
     damping work is counted)."""
     d0, res0 = quick
-    d = H.Drape(args(**QUICK, hold_damping=1000.0), comm)
+    d = H.Drape(args(**{**QUICK, "hold_damping": 1000.0}), comm)
     d.run()
     res = d.results()
     assert d.ex.damping == 1000.0
     k0, k1 = res0["kinetic_over_internal_end"], res["kinetic_over_internal_end"]
-    assert k0 > 0.5 and k1 < 0.05
+    assert k0 > 0.1 and k1 < 0.05 and k1 < 0.1 * k0
     assert res["energy_balance_rel_tool_work"] < 0.05
     # up to the tool's stop both runs are the same (the split run's closing record at the stop
     # itself estimates v^{n+½}, so it is left out with a margin of two steps)
@@ -136,7 +138,7 @@ def test_hold_damping_brings_the_sheet_to_rest(comm, quick):
     b = [r for r in d.history if r.t < t_stop]
     assert len(a) > 5 and [(r.step, r.internal, r.kinetic) for r in a] == [(r.step, r.internal, r.kinetic) for r in b]
     with pytest.raises(ValueError, match="--hold-damping"):
-        H.Drape(args(**QUICK, hold_damping=-1.0), comm)
+        H.Drape(args(**{**QUICK, "hold_damping": -1.0}), comm)
 
 
 def test_contact_candidates_change_nothing(comm):
@@ -204,6 +206,43 @@ def test_bad_arguments(comm):
     a = p.parse_args(["--form", "incremental", "--increment", "linear"])
     assert (a.form, a.increment) == ("incremental", "linear")
     assert (p.parse_args([]).form, p.parse_args([]).increment) == ("total", "log")
+    # bending: the shell's (Ẽa·c²/(12·s), the default), a dry fabric's, or a number
+    assert p.parse_args([]).bending == pytest.approx(9.0e4 * 0.58e-3 ** 2 / (12 * 0.00625))
+    assert p.parse_args(["--bending", "dry"]).bending == 2e-4
+    assert p.parse_args(["--bending", "1e-3"]).bending == 1e-3
+    with pytest.raises(ValueError, match="--bending must be 'shell', 'dry' or a rigidity"):
+        H.bending_rigidity_Nm("stiff")
+    with pytest.raises(ValueError, match="--bending must be"):
+        H.Drape(args(bending=-1.0), comm)
+
+
+def test_study_error_is_against_the_papers_angle():
+    fe = {"equator_diagonal_angle_deg": 38.5, "energy_balance_rel_tool_work": 0.01,
+          "penetration_max_mm": {"upper": 0.02}}
+    err, status = H.metrics({"fe": fe})
+    assert err == pytest.approx(38.5 - 35.2) and status == "ok" and err <= H.STUDY["goal"]
+    assert H.metrics({"fe": {**fe, "penetration_max_mm": {"upper": 0.2}}})[1] == "penetration"
+    assert H.metrics({"fe": {}}) == (None, "error")
+
+
+def test_dome_gaps_of_a_sheet_with_a_lifted_ring():
+    """Nodes on the mid-surface sphere, those between polar 60° and 70° lifted radially by 1 mm:
+    the 60–75° band reports 1 mm and the lifted share of its nodes, the others 0."""
+    R, c = 0.097, 0.58e-3
+    th, ph = np.meshgrid(np.radians(np.arange(0.5, 90.0, 1.0)), np.radians(np.arange(0.5, 90.0, 3.0)))
+    lift = np.where((th >= np.radians(60)) & (th < np.radians(70)), 1e-3, 0.0)
+    rad = R + c / 2 + lift
+    X = np.stack([rad * np.sin(th) * np.cos(ph), rad * np.sin(th) * np.sin(ph), rad * np.cos(th)], -1)
+    X = X.reshape(-1, 3)
+    X = X[np.hypot(X[:, 0], X[:, 1]) < R]        # above the dome in plan view
+    cur = X[:, None, :].repeat(3, axis=1)       # as (cells, 3 vertices, 3): one node per cell
+    g = H.dome_gaps(cur, cur, R, c)
+    assert g["band_lo_deg"] == [0.0, 40.0, 60.0, 75.0, 85.0]
+    gaps = dict(zip(g["band_lo_deg"], g["max_gap_m"]))
+    assert gaps[60.0] == pytest.approx(1e-3, abs=1e-12)
+    assert all(abs(gaps[b]) < 1e-12 for b in (0.0, 40.0, 75.0))
+    frac = dict(zip(g["band_lo_deg"], g["lifted_fraction"]))
+    assert frac[60.0] == pytest.approx(10 / 15) and frac[0.0] == 0.0
 
 
 def test_liftoff_angle_against_a_numerical_tangent():
@@ -238,8 +277,9 @@ def test_liftoff_angle_against_a_numerical_tangent():
 
 
 # ------------------------------------------------------------------- full runs (slow)
-#: measured (docs/drape.md): default n = 25 serial 44.9°, 2 ranks 45.3°, half speed 45.8–46.7°,
-#: n = 50 47.3°, holder 1000 N 45.3–46.8°; fishnet sampled alike 43.6° (n = 25), 42.3° (n = 50)
+#: measured (docs/drape.md; shell bending, at rest after a 40 ms hold at 100/s): default n = 25
+#: serial 38.37°, 2 ranks 38.46°, half speed 38.43°, n = 35 35.32°; n = 50 stops [dt_collapsed]
+#: (flange cells next to the cavity's rim fold); fishnet sampled alike 43.6° (n = 25)
 _full = {}
 
 
@@ -258,74 +298,61 @@ def _equator_change(comm_a, kw_a, comm_b, kw_b):
                - _full_run(comm_b, **kw_b)["equator_diagonal_angle_deg"])
 
 
-def _fishnet_like_fe(n):
-    from fabric_dolfinx import kinematic
-    return kinematic.fishnet_drape(side_m=0.32, spacing_m=0.16 / n).equator_diagonal_cell_angle_deg()
-
-
 @pytest.mark.slow
 def test_full_drape_default_acceptance(comm):
-    """Default configuration (n = 25, 1250 cells, holder 300 N, flange gap 0.7 mm, 1 m/s, mass
-    scaling 25): contact, energy, apex; the equator angle against the fishnet sampled alike; the
-    angle along the diagonal on the dome against the fishnet's."""
+    """Default configuration (n = 25, 1250 cells, the shell's bending, holder 300 N, flange gap
+    0.7 mm, 1 m/s, mass scaling 25, 40 ms hold at 100/s): contact, energy, apex, at rest; the
+    diagonal follows the fishnet in the zero-shear zone around the apex (to a polar angle of 45°;
+    further out the sheet bulges off the dome, docs/drape.md)."""
     from fabric_dolfinx import kinematic
     res = _full_run(comm)
     assert max(res["penetration_max_mm"].values()) <= 0.1
     assert res["energy_balance_rel_tool_work"] < 0.05
     assert abs(res["apex_angle_deg"] - 90.0) < 2.0
-    assert abs(res["equator_diagonal_angle_deg"] - _fishnet_like_fe(25)) <= 2.5
+    assert res["kinetic_over_internal_end"] < 0.01
     net = kinematic.fishnet_drape(side_m=0.32, spacing_m=0.00625)
     s, a = net.diagonal()
     d = res["diagonal"]
     pol = np.asarray(d["polar_angle_deg"])
-    dome = pol < 80.0
-    ref = np.interp(np.radians(pol[dome]) * H.DOME_RADIUS_M, s, np.minimum(a, 180 - a))
-    assert np.max(np.abs(np.asarray(d["angle_deg"])[dome] - ref)) < 3.0
+    apex = pol < 45.0
+    ref = np.interp(np.radians(pol[apex]) * H.DOME_RADIUS_M, s, np.minimum(a, 180 - a))
+    assert np.max(np.abs(np.asarray(d["angle_deg"])[apex] - ref)) < 3.0
 
 
 @pytest.mark.slow
-def test_full_drape_sheet_bridges_the_corner(comm):
-    """At the end of the default drape (the sheet still moving, K/U ~ 2: docs/drape.md) past
-    the closed-form lift-off angle + 3° the draped diagonal's nodes stand off the dome as the
-    straight bridge does (within 0.5 mm; they are 0.5–3 mm off), while the fishnet lies on the
-    mould by construction. (Default mesh: one or two nodes there; n = 35 gives 0.905 / 2.567 mm
-    against the bridge's 0.956 / 2.48 mm.) At rest (--hold-damping) they touch the dome."""
-    g = _full_run(comm)["diagonal_nodes"]
-    th_t = H.liftoff_polar_angle_deg(H.DOME_RADIUS_M, 0.58e-3, H.CAVITY_RADIUS_M, H.FLANGE_GAP_M)
-    pol = np.asarray(g["polar_angle_deg"])
-    past = pol > th_t + 3.0
-    assert past.sum() >= 1
-    gap, bridge = np.asarray(g["gap_to_dome_m"])[past], np.asarray(g["bridge_gap_m"])[past]
-    assert np.all(gap > 0.3e-3) and np.all(np.abs(gap - bridge) < 0.5e-3)
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="the taut sheet bridges the dome/base corner from a polar "
-                   "angle of ~77 deg (the 3 mm radial clearance of the paper's moulds): measured "
-                   "44.9 deg at the equator, see docs/drape.md")
 def test_full_drape_equator_in_the_papers_window(comm):
     assert 34.0 <= _full_run(comm)["equator_diagonal_angle_deg"] <= 39.0
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="measured 0.87 and 1.83 deg in two runs that differ by "
-                   "round-off only, see docs/drape.md")
 def test_full_drape_half_tool_speed_within_1_degree(comm):
     assert _equator_change(comm, {}, comm, {"speed": 0.5}) < 1.0
 
 
 @pytest.mark.slow
 def test_full_drape_ranks_within_1_degree(comm):
-    """2 ranks against a serial copy. The mesh partition is repeatable (one PT-Scotch thread):
-    measured 45.336° against 44.887° (0.45°); before, with a partition that changed from run to
-    run, 44.79–46.54° (up to 1.65° off): the corner cell amplifies round-off."""
+    """2 ranks against a serial copy (the mesh partition is repeatable: one PT-Scotch thread);
+    measured 38.455° against 38.373°."""
     if comm.size == 1:
         pytest.skip("run on 2 ranks: compares the distributed drape with a serial copy")
     assert _equator_change(comm, {}, MPI.COMM_SELF, {}) < 1.0
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="measured 2.5 deg between n = 25 and n = 50 (the finer "
-                   "mesh resolves the corner bridging), see docs/drape.md")
+@pytest.mark.xfail(strict=False, reason="at n = 50 cells of the flange next to the cavity's rim "
+                   "fold (Table 2's constant shear rigidity has no locking) and the run stops "
+                   "[dt_collapsed]; n = 35 gives 35.3 deg against 38.4 deg, see docs/drape.md")
 def test_full_drape_twice_finer_mesh_within_1_5_degrees(comm):
     assert _equator_change(comm, {}, comm, {"n": 50}) < 1.5
+
+
+@pytest.mark.slow
+def test_full_drape_dry_fabric_bending_stays_above_the_window(comm):
+    """The dry fabric's bending (2e-4 N·m, 2000 × softer than the shell's) lets the sheet wrinkle
+    into the 2.4 mm clearance between dome and cavity instead of shearing: at rest 50.8° at the
+    equator, and nodes on the dome stand off it by more than 1 mm between polar 60° and 85°."""
+    res = _full_run(comm, bending=H.bending_rigidity_Nm("dry"))
+    assert res["equator_diagonal_angle_deg"] > 45.0
+    g = res["dome_gaps"]
+    band = dict(zip(g["band_lo_deg"], g["max_gap_m"]))
+    assert max(band[60.0], band[75.0]) > 1e-3

@@ -205,6 +205,59 @@ def test_bending_energy_of_a_cylinder_about_a_yarn_axis(comm, axis):
     assert E == pytest.approx(exact, rel=2e-3)
 
 
+def test_shell_bending_rigidity_is_the_laws_stress_through_the_thickness(comm):
+    """B_shell·κ equals the moment of the law's stress under ε = κ·z, integrated through c."""
+    from fabric_dolfinx import law
+    from lawtools import eval_at_first_point
+    s = 0.00625
+    p = P.table2_drape(warp0_m=(s, 0.0), weft0_m=(0.0, 0.0075))       # unequal spacings
+    c, kappa = p.thickness_m, 0.05                                       # κ [1/m]: ε ≤ 1.5e-5
+    mesh = dolfinx.mesh.create_unit_square(MPI.COMM_SELF, 1, 1)
+    z, w = np.polynomial.legendre.leggauss(3)
+    z, w = 0.5 * c * z, 0.5 * c * w
+    moments = []
+    for axis in (0, 1):
+        M = 0.0
+        for zi, wi in zip(z, w):
+            e = dolfinx.fem.Constant(mesh, kappa * zi)                  # strain at z
+            F = ufl.Identity(2) + e * ufl.outer(ufl.unit_vector(axis, 2), ufl.unit_vector(axis, 2))
+            kin = law.Kinematics(F, ufl.as_vector(p.warp0_m), ufl.as_vector(p.weft0_m))
+            sig = law.yarn_cauchy(kin, law.yarn_forces(kin, p), c)
+            M += wi * zi * eval_at_first_point(mesh, sig[axis, axis], np.zeros((1, 2)))[0]
+        moments.append(M / kappa)
+    B = sheet.shell_bending_rigidities_Nm(p)
+    # about the weft the fictitious shear yarn adds Ẽb/Ẽg = 1.1e-4 (left out of the closed form)
+    assert moments == pytest.approx(list(B), rel=2e-4)
+    assert B[0] == pytest.approx(9.0e4 * c ** 2 / (12 * 0.0075))
+    # Table 2: 0.404 N·m, three orders above the dry fabric's
+    assert sheet.shell_bending_rigidities_Nm(P.table2_drape())[0] == pytest.approx(0.40368, rel=1e-4)
+
+
+def test_stable_step_bounds_the_bending_frequency():
+    """With bending only, Δt_est lies below 2/ω_max of the hinge (M⁻¹K_b's largest eigenvalue,
+    dense, computed here) and within 10 % of it."""
+    import dolfinx.fem.petsc
+    B, side, n = 0.4, 0.04, 6
+    sm = meshing.specimen_mesh("drape_blank", MPI.COMM_SELF, n=n, side_m=side, height_m=0.0)
+    V = compat.functionspace(sm.mesh, "Lagrange", 1, (3,))
+    u = dolfinx.fem.Function(V)
+    Eb = sheet.bending_energy(u, B)
+    v, w = ufl.TestFunction(V), ufl.TrialFunction(V)
+    K = dolfinx.fem.petsc.assemble_matrix(compat.form(ufl.derivative(ufl.derivative(Eb, u, v), u, w)))
+    K.assemble()
+    ex = ExplicitDynamics(u, ufl.derivative(Eb, u, v), areal_density_kg_per_m2=RHO,
+                          cell_stiffness=lambda: np.zeros(compat.num_owned_cells(sm.mesh)),
+                          gravity_m_per_s2=(0, 0, 0), bending_rigidity_Nm=B)
+    m = np.repeat(ex.m, 3)
+    s = 1.0 / np.sqrt(m)
+    lam = np.linalg.eigvalsh(s[:, None] * K.convert("dense").getDenseArray() * s[None, :]).max()
+    exact = 2.0 / math.sqrt(lam)
+    assert exact * 0.9 < ex.dt_estimate <= exact
+    with pytest.raises(ValueError, match="bending_rigidity_Nm"):
+        ExplicitDynamics(u, ufl.derivative(Eb, u, v), areal_density_kg_per_m2=RHO,
+                         cell_stiffness=lambda: np.zeros(1), bending_rigidity_Nm=-1.0)
+
+
 def test_distributed_equals_serial(comm):
     """The same short drop on a plane on the distributed mesh and on a serial copy per rank."""
     out = []

@@ -18,7 +18,11 @@ Set-up (SI; choices the paper does not state are ours and documented here):
 - Blank: quarter of 320 × 320 mm (symmetry planes x = 0, y = 0), yarns along the edges, Table 2
   (Ẽa = Ẽg = 90 kN, Ẽb = 10 N, E_M = 0, c = 0.58 mm, spacing 6.25 mm), flat on the apex at the start;
   mid-surface contact offset c/2 from each mould. Areal density 0.8 kg/m², bending rigidity
-  2e-4 N·m (see fabric_dolfinx.sheet). The law's total form by default; ``--form incremental``
+  the shell's, Ẽa·c²/(12·s) = 0.404 N·m: what a shell of the law's material carries, as the
+  paper's S3R shells do (``--bending dry``: a dry fabric's 2e-4 N·m, which wrinkles into the
+  clearance instead of shearing; see fabric_dolfinx.sheet and docs/drape.md). After closing, a
+  40 ms hold at a damping of 100/s brings the sheet to rest (dynamic relaxation; K/U ~ 3e-4).
+  The law's total form by default; ``--form incremental``
   stores the yarn vectors and forces at the quadrature points, committed by the solver every
   step (U is then the internal force's work).
 - Equator point on the diagonal (defined exactly): the point where the draped diagonal x = y
@@ -54,20 +58,49 @@ HOLDER_FORCE_N = 300.0
 FLANGE_GAP_M = 0.0007
 HOLDER_INNER_RADIUS_M = 0.110
 HOLDER_FRICTION = 0.2
+#: hold after closing [s] and its damping [1/s]: a dynamic relaxation that brings the sheet to
+#: rest (K/U ~ 3e-4; the equator angle changes by < 0.1° from 40 to 50 ms at 100/s; 400/s
+#: over-damps the soft shear modes and creeps, 20/s leaves the sheet moving: docs/drape.md)
+HOLD_S = 0.04
+HOLD_DAMPING_PER_S = 100.0
+
+
+def bending_rigidity_Nm(value) -> float:
+    """``--bending`` value: 'shell', 'dry' or a number [N·m] (see fabric_dolfinx.sheet)."""
+    if isinstance(value, str) and value.strip().lower() in ("shell", "dry"):
+        if value.strip().lower() == "dry":
+            return sheet.TABLE2_BENDING_RIGIDITY_NM
+        return float(np.mean(sheet.shell_bending_rigidities_Nm(P.table2_drape())))
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"--bending must be 'shell', 'dry' or a rigidity >= 0 [N·m], got {value!r}")
+
+
+def _bending_arg(value):
+    import argparse
+    try:
+        return bending_rigidity_Nm(value)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e))
 
 
 def add_arguments(p):
     p.add_argument("--n", type=int, default=25, help="squares per quarter side (2n² triangles), default 25")
     p.add_argument("--speed", type=float, default=1.0, help="tool speed [m/s], default 1.0")
     p.add_argument("--ramp", type=float, default=0.01, help="speed ramp time [s], default 0.01")
-    p.add_argument("--hold", type=float, default=0.01, help="hold after closing [s], default 0.01")
+    p.add_argument("--hold", type=float, default=HOLD_S,
+                   help=f"hold after closing [s], default {HOLD_S}")
     p.add_argument("--mass-scaling", type=float, default=25.0, help="mass scaling factor >= 1, default 25")
     p.add_argument("--damping", type=float, default=20.0, help="mass-proportional damping [1/s], default 20")
-    p.add_argument("--hold-damping", type=float, default=None,
-                   help="damping during the hold [1/s] (dynamic relaxation towards rest); "
-                        "default: --damping")
-    p.add_argument("--bending", type=float, default=sheet.TABLE2_BENDING_RIGIDITY_NM,
-                   help="bending rigidity [N·m], 0 = membrane only; default 2e-4")
+    p.add_argument("--hold-damping", type=float, default=HOLD_DAMPING_PER_S,
+                   help="damping during the hold [1/s] (dynamic relaxation towards rest), "
+                        f"default {HOLD_DAMPING_PER_S:g}")
+    p.add_argument("--bending", type=_bending_arg, default=bending_rigidity_Nm("shell"),
+                   help="bending rigidity [N·m], or 'shell' (what a shell of the law's material "
+                        "carries, as the paper's S3R shells: Ẽa·c²/(12·s) = 0.404 N·m; the "
+                        "default) or 'dry' (a dry E-glass plain weave's cantilever value, "
+                        "2e-4 N·m); 0 = membrane only")
     p.add_argument("--compression", choices=sheet.COMPRESSION, default="full",
                    help="yarn compression: full (published law), none, softened")
     p.add_argument("--softening", type=float, default=0.1, help="compression factor for 'softened'")
@@ -88,6 +121,9 @@ def add_arguments(p):
                    help=f"Coulomb friction holder/fabric, default {HOLDER_FRICTION:g}")
     p.add_argument("--penalty-factor", type=float, default=0.25, help="contact penalty k = factor·m·ω², default 0.25")
     p.add_argument("--dt-factor", type=float, default=0.9, help="Δt / stable estimate, default 0.9")
+    p.add_argument("--min-dt-ratio", type=float, default=0.1,
+                   help="stop when the stable Δt falls below this fraction of its initial value "
+                        "(cells folding up), in [0, 1); 0 = never; default 0.1")
     p.add_argument("--contact-margin", type=float, default=None,
                    help="contact candidates: between full checks only nodes within this gap [m] "
                         "of a mould are checked (the forces are exactly those of a full check); "
@@ -116,13 +152,18 @@ def _check(args):
         raise ValueError(f"--holder-friction must be >= 0, got {args.holder_friction}")
     if args.mass_scaling < 1:
         raise ValueError(f"--mass-scaling must be >= 1, got {args.mass_scaling}")
-    if args.bending < 0 or args.damping < 0:
-        raise ValueError("--bending and --damping must be >= 0")
+    if not (math.isfinite(args.bending) and args.bending >= 0):
+        raise ValueError(f"--bending must be 'shell', 'dry' or a rigidity >= 0 [N·m], got {args.bending}")
+    if not (math.isfinite(args.damping) and args.damping >= 0):
+        raise ValueError(f"--damping must be >= 0 [1/s], got {args.damping}")
     hd = getattr(args, "hold_damping", None)
     if hd is not None and not (math.isfinite(hd) and hd >= 0):
         raise ValueError(f"--hold-damping must be >= 0 [1/s], got {hd}")
     if not (0 < args.dt_factor <= 4):
         raise ValueError(f"--dt-factor must be in (0, 4], got {args.dt_factor}")
+    mdr = getattr(args, "min_dt_ratio", 0.1)
+    if not (math.isfinite(mdr) and 0 <= mdr < 1):
+        raise ValueError(f"--min-dt-ratio must be in [0, 1), got {mdr}")
     form = getattr(args, "form", "total")
     if form not in ("total", "incremental"):
         raise ValueError(f"--form must be 'total' or 'incremental', got {form!r}")
@@ -213,7 +254,9 @@ class Drape:
             damping_per_s=args.damping, mass_scaling=args.mass_scaling, fixed=fixed,
             gravity_m_per_s2=(0.0, 0.0, 0.0 if args.no_gravity else -9.81),
             dt_factor=args.dt_factor, reference_speed_m_per_s=args.speed,
-            contact_margin_m=getattr(args, "contact_margin", None))
+            min_dt_ratio=getattr(args, "min_dt_ratio", 0.1),
+            contact_margin_m=getattr(args, "contact_margin", None),
+            bending_rigidity_Nm=args.bending)
         self.t_end = self.upper.motion.duration_s + args.hold
         self.angle_q = mat.qmap.function((), "yarn_angle_deg")
         self.angle_c = mat.qmap.compile(mat.yarn_angle_deg())
@@ -307,6 +350,7 @@ class Drape:
             out = drape_measures(ref, cur, ang, DOME_RADIUS_M, self.c)
             out["diagonal_nodes"] = diagonal_node_gaps(ref, cur, DOME_RADIUS_M, self.c,
                                                        self.args.cavity_radius, self.args.gap)
+            out["dome_gaps"] = dome_gaps(ref, cur, DOME_RADIUS_M, self.c)
             out["liftoff_polar_angle_deg"] = liftoff_polar_angle_deg(
                 DOME_RADIUS_M, self.c, self.args.cavity_radius, self.args.gap)
             out["cells"] = {"reference": ref, "current": cur, "angle_deg": ang}
@@ -413,6 +457,33 @@ def diagonal_node_gaps(ref, cur, R, c, cavity_radius, flange_gap):
     pol, X = pol[o], X[o]
     return {"polar_angle_deg": pol, "gap_to_dome_m": np.linalg.norm(X, axis=1) - (R + 0.5 * c),
             "bridge_gap_m": bridge_gap_m(pol, R, c, cavity_radius, flange_gap)}
+
+
+#: polar-angle bands [deg] of :func:`dome_gaps`
+GAP_BANDS_DEG = (0.0, 40.0, 60.0, 75.0, 85.0)
+
+
+def dome_gaps(ref, cur, R, c, bands_deg=GAP_BANDS_DEG, lifted_m=0.5e-3):
+    """How far the sheet stands off the dome: for the nodes above the dome (plan radius < R),
+    the gap |x| − (R + c/2) [m] of each, summarised per polar-angle band [lo, hi) (the last band
+    up to 90°): the largest gap and the fraction of the band's nodes lifted by more than
+    ``lifted_m`` [m]. Wrinkles and bulges in the clearance between dome and cavity (2.42 mm for
+    the paper's moulds) show here; the fishnet lies on the dome everywhere."""
+    X = np.unique(np.round(cur.reshape(-1, 3), 12), axis=0)
+    r = np.hypot(X[:, 0], X[:, 1])
+    X, r = X[r < R], r[r < R]
+    gap = np.linalg.norm(X, axis=1) - (R + 0.5 * c)
+    pol = np.degrees(np.arctan2(r, X[:, 2]))
+    edges = list(bands_deg) + [90.0 + 1e-9]
+    out = {"band_lo_deg": [], "band_hi_deg": [], "max_gap_m": [], "lifted_fraction": [],
+           "lifted_threshold_m": lifted_m}
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        m = (pol >= lo) & (pol < hi)
+        out["band_lo_deg"].append(lo)
+        out["band_hi_deg"].append(min(hi, 90.0))
+        out["max_gap_m"].append(float(gap[m].max()) if m.any() else float("nan"))
+        out["lifted_fraction"].append(float(np.mean(gap[m] > lifted_m)) if m.any() else float("nan"))
+    return out
 
 
 # ------------------------------------------------------------------------------------ plots
@@ -572,7 +643,8 @@ def run(args, out, log):
                        "hold_damping_per_s": drape.hold_damping,
                        "compression": args.compression, "softening": args.softening,
                        "gap_m": args.gap, "penalty_factor": args.penalty_factor,
-                       "dt_factor": args.dt_factor, "gravity": not args.no_gravity,
+                       "dt_factor": args.dt_factor, "min_dt_ratio": getattr(args, "min_dt_ratio", 0.1),
+                       "gravity": not args.no_gravity,
                        "areal_density_kg_per_m2": sheet.TABLE2_AREAL_DENSITY,
                        "dome_radius_m": DOME_RADIUS_M, "cavity_radius_m": args.cavity_radius,
                        "friction": {"upper": 0.5, "lower": 0.2}, "form": drape.form,
@@ -588,9 +660,13 @@ def run(args, out, log):
 
 # ------------------------------------------------------------------------------------ study
 #: quick: the default drape (passes) and the same at twice the stable step (stopped at once)
+#: error against the paper's 35.2° (its S3R shells); the goal 3.8° is the issue's window's upper
+#: edge, 39° (before session 9 the reference was the fishnet sampled alike, goal 2.5°: the rows of
+#: docs/study.csv were measured so)
+PAPER_EQUATOR_ANGLE_DEG = 35.2
 STUDY = {
-    "goal": 2.5,
-    "error": "|FE equator angle on the diagonal − fishnet at the FE spacing, sampled alike| [deg]",
+    "goal": 3.8,
+    "error": "|FE equator angle on the diagonal − the paper's 35.2°| [deg]",
     "quick": [{"frames": 0}, {"frames": 0, "dt_factor": 2.0}],
     "full": [{"frames": 0, **o} for o in (
         {}, {"n": 12}, {"n": 50}, {"speed": 0.5}, {"speed": 2.0},
@@ -600,7 +676,9 @@ STUDY = {
         {"compression": "softened"}, {"compression": "none"},
         {"penalty_factor": 0.1}, {"penalty_factor": 0.5},
         {"mass_scaling": 100.0}, {"mass_scaling": 100.0, "speed": 2.0, "ramp": 0.005},
-        {"n": 12, "mass_scaling": 100.0}, {"dt_factor": 2.0})]
+        {"n": 12, "mass_scaling": 100.0}, {"dt_factor": 2.0},
+        {"bending": 2e-4}, {"bending": 2e-4, "hold": 0.01, "hold_damping": 20.0},
+        {"hold": 0.01, "hold_damping": 20.0}, {"n": 35})]
             # the scatter under small changes of the path (time step), bending on and off
             + [{"frames": 0, "dt_factor": f, **b} for b in ({}, {"bending": 0.0})
                for f in (0.7, 0.8, 0.85)],
@@ -609,9 +687,9 @@ STUDY = {
 
 def metrics(res: dict):
     """(error [deg], status) of one drape run (see STUDY)."""
-    fe, kin = res.get("fe", {}), res.get("kinematic", {})
-    eq, ref = fe.get("equator_diagonal_angle_deg"), kin.get("equator_sampled_like_fe_deg")
-    if eq is None or ref is None or not math.isfinite(eq):
+    fe = res.get("fe", {})
+    eq, ref = fe.get("equator_diagonal_angle_deg"), PAPER_EQUATOR_ANGLE_DEG
+    if eq is None or not math.isfinite(eq):
         return None, "error"
     err = abs(eq - ref)
     if fe.get("energy_balance_rel_tool_work", 0.0) > 0.05:
