@@ -487,14 +487,66 @@ def dome_on_base(radius_m=0.097, base_radius_m=None):
     return Union(Sphere(R), Cylinder(Rb, 0.05, centre=(0.0, 0.0, -0.025)))
 
 
-def cavity_block(radius_m=0.100, gap_m=0.003):
+def cavity_block(radius_m=0.100, gap_m=0.003, rim_radius_m=0.0):
     """Upper mould in its closed position: the half-space above its flat face z = ``gap_m`` minus
-    a hemispherical cavity of ``radius_m`` about the origin (the dome's centre)."""
+    a hemispherical cavity of ``radius_m`` about the origin (the dome's centre); the rim where
+    the cavity meets the face is sharp, or rounded with a fillet of ``rim_radius_m`` > 0."""
     Rc = check_positive("radius_m", radius_m)
     gap = check_positive("gap_m", gap_m, allow_zero=True)
     if gap >= Rc:
         raise ValueError(f"gap_m must be below radius_m = {Rc}, got {gap_m}")
+    rho = check_positive("rim_radius_m", rim_radius_m, allow_zero=True)
+    if rho > 0:
+        return RoundedCavityBlock(Rc, gap, rho)
     return Intersection(HalfSpace((0.0, 0.0, gap), (0.0, 0.0, -1.0)), Sphere(Rc, inverted=True))
+
+
+class RoundedCavityBlock(Shape):
+    """The cavity block of :func:`cavity_block` with its rim rounded by a torus of radius ρ.
+
+    In a meridian plane (r = √(x² + y²), z) the fillet is the circle about
+    C = (√((Rc + ρ)² − (g + ρ)²), g + ρ), tangent to the face z = g below it and to the cavity
+    |x| = Rc towards the axis. A point whose direction from C lies between the two tangency
+    directions, (0, −1) and −C/|C|, is nearest to the fillet: d = |p − C| − ρ; elsewhere the
+    sharp block's max(g − z, Rc − |p|), exact outside the solid there."""
+
+    lipschitz = True
+
+    def __init__(self, radius_m, gap_m, rim_radius_m):
+        self.Rc, self.g = float(radius_m), float(gap_m)
+        self.rho = check_positive("rim_radius_m", rim_radius_m)
+        zc = self.g + self.rho
+        if zc >= self.Rc + self.rho:
+            raise ValueError(f"rim_radius_m too large for the cavity: got {rim_radius_m}")
+        self.c = np.array([math.sqrt((self.Rc + self.rho) ** 2 - zc ** 2), zc])
+        self._b = -self.c / np.linalg.norm(self.c)     # towards the cavity's tangency point
+
+    def distance(self, p):
+        p = np.asarray(p, dtype=float)
+        r = np.hypot(p[:, 0], p[:, 1])
+        L = np.linalg.norm(p, axis=1)
+        d_face, d_cav = self.g - p[:, 2], self.Rc - L
+        face = d_face >= d_cav
+        d = np.where(face, d_face, d_cav)
+        n = np.zeros((len(p), 3))
+        n[face, 2] = -1.0
+        cav = ~face
+        n[cav] = -p[cav] / np.where(L[cav] > 0, L[cav], 1.0)[:, None]
+        # the fillet's wedge at C between a = (0, −1) and b = −C/|C|
+        qr, qz = r - self.c[0], p[:, 2] - self.c[1]
+        br, bz = self._b
+        # 2D cross products u × v = u_r·v_z − u_z·v_r: a × b = b_r (< 0), a × q = q_r,
+        # q × b = q_r·b_z − q_z·b_r; q lies between a and b when both share the sign of a × b
+        in_w = (qr * br >= 0) & ((qr * bz - qz * br) * br >= 0)
+        if in_w.any():
+            qn = np.hypot(qr[in_w], qz[in_w])
+            d[in_w] = qn - self.rho
+            ri = np.where(r[in_w] > 0, r[in_w], 1.0)
+            nr = qr[in_w] / np.where(qn > 0, qn, 1.0)
+            n[in_w, 0] = nr * p[in_w, 0] / ri
+            n[in_w, 1] = nr * p[in_w, 1] / ri
+            n[in_w, 2] = qz[in_w] / np.where(qn > 0, qn, 1.0)
+        return d, n
 
 
 # ------------------------------------------------------------------ force-controlled holder

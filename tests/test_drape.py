@@ -141,6 +141,18 @@ def test_hold_damping_brings_the_sheet_to_rest(comm, quick):
         H.Drape(args(**{**QUICK, "hold_damping": -1.0}), comm)
 
 
+def test_quick_drape_with_a_rounded_rim(comm):
+    """A fillet on the cavity's rim (tools.RoundedCavityBlock) goes through the solver unchanged:
+    the quick drape closes with the same contact and energy lines."""
+    d = H.Drape(args(**QUICK, rim_radius=0.003), comm)
+    assert isinstance(d.upper.shape, H.T.RoundedCavityBlock) and d.upper.shape.rho == 0.003
+    d.run()
+    res = d.results()
+    assert max(res["penetration_max_mm"].values()) <= 0.1
+    assert res["energy_balance_rel_tool_work"] < 0.05
+    assert d.history[-1].tool_force["upper"][2] > 0
+
+
 def test_contact_candidates_change_nothing(comm):
     """Contact candidates (default margin) against a full check of every node at every step
     (--contact-margin 0): the same history, bitwise, over 1500 steps of the quick drape (the
@@ -214,6 +226,17 @@ def test_bad_arguments(comm):
         H.bending_rigidity_Nm("stiff")
     with pytest.raises(ValueError, match="--bending must be"):
         H.Drape(args(bending=-1.0), comm)
+    with pytest.raises(ValueError, match="--bending must be"):
+        H.Drape(args(bending="stiff"), comm)
+    with pytest.raises(ValueError, match=r"--rim-radius must be in \[0, 0.02\] m"):
+        H.Drape(args(rim_radius=-1e-3), comm)
+    with pytest.raises(ValueError, match="--min-dt-ratio must be in"):
+        H.Drape(args(min_dt_ratio=1.0), comm)
+    with pytest.raises(ValueError, match=r"--jamming-angle must be in \(0, 90\) deg"):
+        H.Drape(args(jamming_angle=95.0), comm)
+    # shear locking on request: Table 2's Ẽb before, the bias case's 2e4 N after
+    sy = H.Drape(args(n=4, jamming_angle=20.0), comm).fab.shear_yarn
+    assert (sy.before_N, sy.after_N, sy.jamming_angle_deg) == (10.0, 2.0e4, 20.0)
 
 
 def test_study_error_is_against_the_papers_angle():
@@ -279,7 +302,8 @@ def test_liftoff_angle_against_a_numerical_tangent():
 # ------------------------------------------------------------------- full runs (slow)
 #: measured (docs/drape.md; shell bending, at rest after a 40 ms hold at 100/s): default n = 25
 #: serial 38.37°, 2 ranks 38.46°, half speed 38.43°, n = 35 35.32°; n = 50 stops [dt_collapsed]
-#: (flange cells next to the cavity's rim fold); fishnet sampled alike 43.6° (n = 25)
+#: (flange cells next to the cavity's rim fold), 48.85° with --jamming-angle 20; fishnet sampled
+#: alike 43.6° (n = 25)
 _full = {}
 
 
@@ -341,7 +365,8 @@ def test_full_drape_ranks_within_1_degree(comm):
 @pytest.mark.slow
 @pytest.mark.xfail(strict=False, reason="at n = 50 cells of the flange next to the cavity's rim "
                    "fold (Table 2's constant shear rigidity has no locking) and the run stops "
-                   "[dt_collapsed]; n = 35 gives 35.3 deg against 38.4 deg, see docs/drape.md")
+                   "[dt_collapsed]; with shear locking below 20 deg it gives 48.85 deg, n = 35 35.3 deg, "
+                   "against 38.4 deg at n = 25, see docs/drape.md")
 def test_full_drape_twice_finer_mesh_within_1_5_degrees(comm):
     assert _equator_change(comm, {}, comm, {"n": 50}) < 1.5
 

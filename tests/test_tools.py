@@ -39,6 +39,40 @@ def test_dome_on_base_and_cavity():
     assert np.allclose(n, [[0, 0, -1], [0, 0, -1]])
 
 
+def test_rounded_cavity_rim_against_a_sampled_profile():
+    """The rim fillet's signed distance against brute force: the nearest of 30 000 points
+    sampled along the rounded meridian profile (face, fillet arc, cavity), for random points of
+    the air near the rim, in a meridian plane turned by 0.3 rad; normals against central
+    differences of the distance."""
+    Rc, g, rho = 0.1, 0.0007, 0.003
+    sh = T.cavity_block(Rc, g, rim_radius_m=rho)
+    zc = g + rho
+    C = np.array([math.sqrt((Rc + rho) ** 2 - zc ** 2), zc])      # written here, not read
+    a_cav = math.atan2(-C[1], -C[0])                                # towards the cavity
+    arc = np.linspace(a_cav, -0.5 * math.pi, 10000)
+    prof = np.r_[np.c_[C[0] + rho * np.cos(arc), C[1] + rho * np.sin(arc)],
+                 np.c_[np.linspace(C[0], 0.13, 10000), np.full(10000, g)],
+                 np.c_[Rc * np.cos(np.linspace(math.atan2(C[1], C[0]), 0.5 * math.pi, 10000)),
+                       Rc * np.sin(np.linspace(math.atan2(C[1], C[0]), 0.5 * math.pi, 10000))]]
+    rng = np.random.default_rng(1)
+    q = np.c_[rng.uniform(0.09, 0.112, 600), rng.uniform(-0.004, 0.008, 600)]
+    p3 = np.c_[q[:, 0] * math.cos(0.3), q[:, 0] * math.sin(0.3), q[:, 1]]
+    d, n = sh.distance(p3)
+    air = d > 0
+    assert air.sum() > 200
+    brute = np.sqrt(((q[air, None, :] - prof[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
+    assert np.abs(d[air] - brute).max() < 1e-6        # m; the sampling's resolution
+    h = 1e-7
+    grad = np.stack([(sh.distance(p3 + h * e)[0] - sh.distance(p3 - h * e)[0]) / (2 * h)
+                     for e in np.eye(3)], axis=1)
+    assert np.abs(grad[air] - n[air]).max() < 1e-6
+    # away from the rim it is the sharp block's distance
+    far = np.array([[0.0, 0.0, 0.05], [0.2, 0.0, -0.001]])
+    assert np.allclose(sh.distance(far)[0], T.cavity_block(Rc, g).distance(far)[0], atol=1e-15)
+    with pytest.raises(ValueError, match="rim_radius_m"):
+        T.cavity_block(Rc, g, rim_radius_m=-1.0)
+
+
 def _check_lower(lower):
     pts = np.array([[0, 0, 0.1], [0.15, 0.0, 0.002], [0.097 * math.cos(0.3), 0, 0.097 * math.sin(0.3)]])
     d, n = lower.distance(pts)

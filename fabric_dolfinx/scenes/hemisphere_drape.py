@@ -61,6 +61,10 @@ HOLDER_FRICTION = 0.2
 #: hold after closing [s] and its damping [1/s]: a dynamic relaxation that brings the sheet to
 #: rest (K/U ~ 3e-4; the equator angle changes by < 0.1° from 40 to 50 ms at 100/s; 400/s
 #: over-damps the soft shear modes and creeps, 20/s leaves the sheet moving: docs/drape.md)
+#: optional shear locking (--jamming-angle): Ẽb after the jamming angle [N] (the paper's bias
+#: case, Table 1) and the width of a smooth switch [deg] (0: a sharp one, which has a potential)
+JAMMED_SHEAR_RIGIDITY_N = 2.0e4
+JAMMING_TRANSITION_DEG = 0.0
 HOLD_S = 0.04
 HOLD_DAMPING_PER_S = 100.0
 
@@ -113,6 +117,13 @@ def add_arguments(p):
                    help=f"flange gap when closed [m] (face above the base), default {FLANGE_GAP_M:g}")
     p.add_argument("--cavity-radius", type=float, default=CAVITY_RADIUS_M,
                    help="upper mould cavity radius [m], default 0.100 (the paper's)")
+    p.add_argument("--jamming-angle", type=float, default=None,
+                   help="shear locking [deg]: Ẽb jumps from Table 2's 10 N to 2e4 N (the paper's "
+                        "bias-case value) where the yarn angle closes below this, in (0, 90); "
+                        "default none (Table 2)")
+    p.add_argument("--rim-radius", type=float, default=0.0,
+                   help="fillet radius [m] of the cavity's rim (where the cavity meets the flat "
+                        "face); 0 = sharp, the paper's moulds as given; default 0")
     p.add_argument("--holder-force", type=float, default=HOLDER_FORCE_N,
                    help=f"blank-holder force on the quarter model [N], 0 = no holder; default {HOLDER_FORCE_N:g}")
     p.add_argument("--holder-radius", type=float, default=HOLDER_INNER_RADIUS_M,
@@ -143,6 +154,12 @@ def _check(args):
     if args.cavity_radius <= DOME_RADIUS_M + P.table2_drape().thickness_m * (1 - 1e-9):
         raise ValueError(f"--cavity-radius must exceed the dome radius + thickness = "
                          f"{DOME_RADIUS_M + P.table2_drape().thickness_m} m, got {args.cavity_radius}")
+    ja = getattr(args, "jamming_angle", None)
+    if ja is not None and not (math.isfinite(ja) and 0.0 < ja < 90.0):
+        raise ValueError(f"--jamming-angle must be in (0, 90) deg, got {ja}")
+    rim = getattr(args, "rim_radius", 0.0)
+    if not (math.isfinite(rim) and 0 <= rim <= 0.02):
+        raise ValueError(f"--rim-radius must be in [0, 0.02] m, got {rim}")
     if not (math.isfinite(args.holder_force) and args.holder_force >= 0):
         raise ValueError(f"--holder-force must be >= 0 N, got {args.holder_force}")
     if args.holder_force > 0 and not (args.cavity_radius < args.holder_radius <= 0.3):
@@ -152,6 +169,7 @@ def _check(args):
         raise ValueError(f"--holder-friction must be >= 0, got {args.holder_friction}")
     if args.mass_scaling < 1:
         raise ValueError(f"--mass-scaling must be >= 1, got {args.mass_scaling}")
+    args.bending = bending_rigidity_Nm(args.bending)     # 'shell' / 'dry' given in code
     if not (math.isfinite(args.bending) and args.bending >= 0):
         raise ValueError(f"--bending must be 'shell', 'dry' or a rigidity >= 0 [N·m], got {args.bending}")
     if not (math.isfinite(args.damping) and args.damping >= 0):
@@ -185,6 +203,10 @@ class Drape:
         self.args, self.comm = args, comm
         self.log = log or (lambda m: None)
         fab = P.table2_drape()
+        ja = getattr(args, "jamming_angle", None)
+        if ja is not None:
+            fab = fab.replace(shear_yarn=P.JammingLaw(fab.shear_rigidity_N, JAMMED_SHEAR_RIGIDITY_N,
+                                                      ja, JAMMING_TRANSITION_DEG))
         self.fab = fab
         c = fab.thickness_m
         self.c = c
@@ -232,7 +254,8 @@ class Drape:
         # face on the blank's top (clamped from the start) with a holder, else 1 mm above it
         lift = z0 + 0.5 * c + (0.0 if holder else 0.001) - gap
         self.lower = T.RigidTool("lower", T.dome_on_base(R), friction=0.2)
-        self.upper = T.RigidTool("upper", T.cavity_block(args.cavity_radius, gap), friction=0.5,
+        cavity = T.cavity_block(args.cavity_radius, gap, getattr(args, "rim_radius", 0.0))
+        self.upper = T.RigidTool("upper", cavity, friction=0.5,
                                  motion=T.SmoothStroke(lift, args.speed, min(args.ramp, lift / args.speed)),
                                  initial_offset=(0.0, 0.0, lift))
         contacts = [ToolContact(self.lower, 0.5 * c), ToolContact(self.upper, 0.5 * c)]
@@ -647,6 +670,7 @@ def run(args, out, log):
                        "gravity": not args.no_gravity,
                        "areal_density_kg_per_m2": sheet.TABLE2_AREAL_DENSITY,
                        "dome_radius_m": DOME_RADIUS_M, "cavity_radius_m": args.cavity_radius,
+                       "rim_radius_m": getattr(args, "rim_radius", 0.0),
                        "friction": {"upper": 0.5, "lower": 0.2}, "form": drape.form,
                        "increment": drape.increment,
                        "params": drape.fab.as_dict()},
@@ -678,7 +702,8 @@ STUDY = {
         {"mass_scaling": 100.0}, {"mass_scaling": 100.0, "speed": 2.0, "ramp": 0.005},
         {"n": 12, "mass_scaling": 100.0}, {"dt_factor": 2.0},
         {"bending": 2e-4}, {"bending": 2e-4, "hold": 0.01, "hold_damping": 20.0},
-        {"hold": 0.01, "hold_damping": 20.0}, {"n": 35})]
+        {"hold": 0.01, "hold_damping": 20.0}, {"n": 35}, {"n": 50, "jamming_angle": 20.0},
+        {"rim_radius": 0.003})]
             # the scatter under small changes of the path (time step), bending on and off
             + [{"frames": 0, "dt_factor": f, **b} for b in ({}, {"bending": 0.0})
                for f in (0.7, 0.8, 0.85)],
