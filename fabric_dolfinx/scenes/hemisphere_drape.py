@@ -61,12 +61,12 @@ HOLDER_FRICTION = 0.2
 #: hold after closing [s] and its damping [1/s]: a dynamic relaxation that brings the sheet to
 #: rest (K/U ~ 3e-4; the equator angle changes by < 0.1° from 40 to 50 ms at 100/s; 400/s
 #: over-damps the soft shear modes and creeps, 20/s leaves the sheet moving: docs/drape.md)
+HOLD_S = 0.04
+HOLD_DAMPING_PER_S = 100.0
 #: optional shear locking (--jamming-angle): Ẽb after the jamming angle [N] (the paper's bias
 #: case, Table 1) and the width of a smooth switch [deg] (0: a sharp one, which has a potential)
 JAMMED_SHEAR_RIGIDITY_N = 2.0e4
 JAMMING_TRANSITION_DEG = 0.0
-HOLD_S = 0.04
-HOLD_DAMPING_PER_S = 100.0
 
 
 def bending_rigidity_Nm(value) -> float:
