@@ -25,9 +25,12 @@ def args(**kw):
 
 #: reduced-cost variant: 8 × 8 squares (128 triangles), faster tool, more mass scaling, a 3 mm
 #: flange gap (the coarse sheet, wrinkled, would be crushed in the default 0.7 mm gap), a short
-#: hold at the stroke's damping (it ends moving: the hold-damping test relaxes it)
+#: hold at the stroke's damping (it ends moving: the hold-damping test relaxes it), and the dry
+#: fabric's bending: with the shell's 0.4 N·m these 20 mm cells crease so hard at the cavity's
+#: rim that the holder's nodes penetrate 0.103 mm on 2 ranks (dolfinx 0.9). The default model
+#: runs in full in the quick study (tests/test_study.py) and in the slow tests below.
 QUICK = dict(n=8, speed=4.0, ramp=0.004, hold=0.01, mass_scaling=100.0, damping=40.0, gap=0.003,
-             hold_damping=40.0)
+             hold_damping=40.0, bending=2e-4)
 
 
 def test_blank_mesh_follows_the_yarns(comm):
@@ -120,7 +123,7 @@ def test_quick_drape_incremental_form_equals_the_total_form(comm):
 
 def test_hold_damping_brings_the_sheet_to_rest(comm, quick):
     """Dynamic relaxation in the hold: with --hold-damping 1000/s instead of the stroke's 40/s the
-    quick drape ends near rest (K/U reported in the results: 0.2 without); the
+    quick drape ends near rest (K/U reported in the results: 0.007 against 1.9 measured); the
     stroke is the same run up to the tool's stop, and the energy balance still closes (the
     damping work is counted)."""
     d0, res0 = quick
