@@ -521,17 +521,13 @@ class RoundedCavityBlock(Shape):
         self.c = np.array([math.sqrt((self.Rc + self.rho) ** 2 - zc ** 2), zc])
         self._b = -self.c / np.linalg.norm(self.c)     # towards the cavity's tangency point
 
-    def distance(self, p):
-        p = np.asarray(p, dtype=float)
+    def _sdf_parts(self, p):
+        """Signed distance and what the normals need: |p|, face mask, r, (q_r, q_z), wedge mask."""
         r = np.hypot(p[:, 0], p[:, 1])
         L = np.linalg.norm(p, axis=1)
         d_face, d_cav = self.g - p[:, 2], self.Rc - L
         face = d_face >= d_cav
         d = np.where(face, d_face, d_cav)
-        n = np.zeros((len(p), 3))
-        n[face, 2] = -1.0
-        cav = ~face
-        n[cav] = -p[cav] / np.where(L[cav] > 0, L[cav], 1.0)[:, None]
         # the fillet's wedge at C between a = (0, −1) and b = −C/|C|
         qr, qz = r - self.c[0], p[:, 2] - self.c[1]
         br, bz = self._b
@@ -539,8 +535,22 @@ class RoundedCavityBlock(Shape):
         # q × b = q_r·b_z − q_z·b_r; q lies between a and b when both share the sign of a × b
         in_w = (qr * br >= 0) & ((qr * bz - qz * br) * br >= 0)
         if in_w.any():
+            d[in_w] = np.hypot(qr[in_w], qz[in_w]) - self.rho
+        return d, (L, face, r, qr, qz, in_w)
+
+    def sdf(self, p):
+        """Signed distance only (contact evaluates it on every node; normals on the few in contact)."""
+        return self._sdf_parts(np.asarray(p, dtype=float))[0]
+
+    def distance(self, p):
+        p = np.asarray(p, dtype=float)
+        d, (L, face, r, qr, qz, in_w) = self._sdf_parts(p)
+        n = np.zeros((len(p), 3))
+        n[face, 2] = -1.0
+        cav = ~face
+        n[cav] = -p[cav] / np.where(L[cav] > 0, L[cav], 1.0)[:, None]
+        if in_w.any():
             qn = np.hypot(qr[in_w], qz[in_w])
-            d[in_w] = qn - self.rho
             ri = np.where(r[in_w] > 0, r[in_w], 1.0)
             nr = qr[in_w] / np.where(qn > 0, qn, 1.0)
             n[in_w, 0] = nr * p[in_w, 0] / ri

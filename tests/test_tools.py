@@ -58,6 +58,7 @@ def test_rounded_cavity_rim_against_a_sampled_profile():
     q = np.c_[rng.uniform(0.09, 0.112, 600), rng.uniform(-0.004, 0.008, 600)]
     p3 = np.c_[q[:, 0] * math.cos(0.3), q[:, 0] * math.sin(0.3), q[:, 1]]
     d, n = sh.distance(p3)
+    assert np.array_equal(sh.sdf(p3), d)           # the distance-only path, bitwise
     air = d > 0
     assert air.sum() > 200
     brute = np.sqrt(((q[air, None, :] - prof[None, :, :]) ** 2).sum(axis=2)).min(axis=1)

@@ -221,6 +221,9 @@ class Drape:
         self.u = u
         self.form = getattr(args, "form", "total")
         self.increment = getattr(args, "increment", "log")
+        #: cavity rim fillet [m] and the collapsing-step guard (defaults for older arg sets)
+        self.rim_radius = getattr(args, "rim_radius", 0.0)
+        self.min_dt_ratio = getattr(args, "min_dt_ratio", 0.1)
         hd = getattr(args, "hold_damping", None)
         #: damping of the hold phase [1/s] (the stroke's unless --hold-damping is given)
         self.hold_damping = args.damping if hd is None else hd
@@ -254,7 +257,7 @@ class Drape:
         # face on the blank's top (clamped from the start) with a holder, else 1 mm above it
         lift = z0 + 0.5 * c + (0.0 if holder else 0.001) - gap
         self.lower = T.RigidTool("lower", T.dome_on_base(R), friction=0.2)
-        cavity = T.cavity_block(args.cavity_radius, gap, getattr(args, "rim_radius", 0.0))
+        cavity = T.cavity_block(args.cavity_radius, gap, self.rim_radius)
         self.upper = T.RigidTool("upper", cavity, friction=0.5,
                                  motion=T.SmoothStroke(lift, args.speed, min(args.ramp, lift / args.speed)),
                                  initial_offset=(0.0, 0.0, lift))
@@ -277,7 +280,7 @@ class Drape:
             damping_per_s=args.damping, mass_scaling=args.mass_scaling, fixed=fixed,
             gravity_m_per_s2=(0.0, 0.0, 0.0 if args.no_gravity else -9.81),
             dt_factor=args.dt_factor, reference_speed_m_per_s=args.speed,
-            min_dt_ratio=getattr(args, "min_dt_ratio", 0.1),
+            min_dt_ratio=self.min_dt_ratio,
             contact_margin_m=getattr(args, "contact_margin", None),
             bending_rigidity_Nm=args.bending)
         self.t_end = self.upper.motion.duration_s + args.hold
@@ -666,11 +669,11 @@ def run(args, out, log):
                        "hold_damping_per_s": drape.hold_damping,
                        "compression": args.compression, "softening": args.softening,
                        "gap_m": args.gap, "penalty_factor": args.penalty_factor,
-                       "dt_factor": args.dt_factor, "min_dt_ratio": getattr(args, "min_dt_ratio", 0.1),
+                       "dt_factor": args.dt_factor, "min_dt_ratio": drape.min_dt_ratio,
                        "gravity": not args.no_gravity,
                        "areal_density_kg_per_m2": sheet.TABLE2_AREAL_DENSITY,
                        "dome_radius_m": DOME_RADIUS_M, "cavity_radius_m": args.cavity_radius,
-                       "rim_radius_m": getattr(args, "rim_radius", 0.0),
+                       "rim_radius_m": drape.rim_radius,
                        "friction": {"upper": 0.5, "lower": 0.2}, "form": drape.form,
                        "increment": drape.increment,
                        "params": drape.fab.as_dict()},
