@@ -20,6 +20,9 @@ Two bending rigidities for the Table 2 E-glass plain weave:
 - the shell's, :func:`shell_bending_rigidities_Nm`: what a shell whose material is the law
   carries, as the paper's S3R shells do (the stress of Eq. 25 integrated through the
   thickness): B = Ẽa·c²/(12·s) = 0.404 N·m for Table 2, 2000 × the dry value.
+In-plane (geodesic) yarn bending, an option (:func:`in_plane_yarn_bending_energy`): the
+yarn_bending module's kink energy restricted to the tangent plane, so that it adds nothing to the
+hinge above; it sets a length against mesh-scale in-plane buckling of compressed yarns.
 Areal density: 0.8 kg/m² (a 0.58 mm E-glass plain weave; not given by the paper).
 
 Compression: yarns can carry full compression (the law as published), none, or a softened one
@@ -79,6 +82,43 @@ def bending_energy(u, rigidity_Nm, t1=(1.0, 0.0, 0.0), t2=(0.0, 1.0, 0.0), symme
     for ds, e in symmetry:
         e = ufl.as_vector(e)
         E = E + B / (2.0 * A / Fa) * ufl.dot(n, e) ** 2 * ds
+    return E
+
+
+def in_plane_yarn_bending_energy(u, rigidity_Nm, t1=(1.0, 0.0, 0.0), t2=(0.0, 1.0, 0.0)):
+    """UFL form of the yarns' in-plane (geodesic) bending energy [J] on a surface (option).
+
+    The yarn_bending module's hinge on the kinks of each yarn family, restricted to the kink in
+    the sheet's tangent plane: with t = F·d/|F·d| the yarn tangent and b = n × t the in-plane
+    binormal on each side of a facet (n the current cell normal, :func:`current_normal`), the
+    in-plane kink is sin φ_g = ½·(t⁻·b⁺ − t⁺·b⁻) = ½·(n⁺ + n⁻)·(t⁺ × t⁻) (evaluated in this
+    form, one cross product a family). It is antisymmetric and vanishes for a kink
+    out of the plane (a yarn bent over a mould, which the out-of-plane hinge of
+    :func:`bending_energy` carries), so the two energies do not count the same curvature twice:
+
+        E_g = Σ_i Σ_interior facets ∫_F (B / h_F) · ½·sin² φ_g dS,     h_F = 2·avg(A)/|F|.
+
+    For small φ_g it is yarn_bending.energy's (B/h)·(1 − cos φ) on a flat sheet. It sets a
+    length against the mesh-scale in-plane buckling of compressed yarns (docs/shear.md, "Fine
+    meshes"); straight yarns store nothing, and a yarn that follows a curved surface stores only
+    its geodesic curvature. No term on the symmetry edges: a yarn may kink there (natural
+    boundary). rigidity_Nm : B [N·m] ≥ 0, the yarn's in-plane EI over its spacing (bounds for
+    Table 1's yarns in fabric_dolfinx.yarn_bending); t1, t2 : the yarn reference directions."""
+    B = float(rigidity_Nm)
+    if not (B >= 0.0 and np.isfinite(B)):
+        raise ValueError(f"yarn_bending_Nm must be >= 0 N·m and finite, got {rigidity_Nm!r}")
+    mesh = u.function_space.mesh
+    t1, t2 = ufl.as_vector(t1), ufl.as_vector(t2)
+    n = current_normal(u, t1, t2)
+    F = ufl.Identity(len(u)) + ufl.grad(u)
+    h = 2.0 * ufl.avg(ufl.CellVolume(mesh)) / ufl.avg(ufl.FacetArea(mesh))
+    dS = ufl.dS(domain=mesh, metadata={"quadrature_degree": 1})
+    E = 0
+    for d in (t1, t2):
+        t = F * d
+        t = t / ufl.sqrt(ufl.dot(t, t))
+        s = 0.5 * ufl.dot(n("+") + n("-"), ufl.cross(t("+"), t("-")))
+        E = E + (B / h) * 0.5 * s ** 2 * dS
     return E
 
 

@@ -156,6 +156,25 @@ def test_quick_drape_with_a_rounded_rim(comm):
     assert d.history[-1].tool_force["upper"][2] > 0
 
 
+def test_quick_drape_with_in_plane_yarn_bending(comm):
+    """--yarn-bending adds the yarns' geodesic bending (sheet.in_plane_yarn_bending_energy) to the
+    force and to U: the quick drape closes with the same contact and energy lines, stores some
+    energy in it, and the stable step counts it (B_out + B_in). B_in = 0.02 N·m: with the full
+    runs' 0.1 these 20 mm cells press into the cavity by 0.1006 mm on 2 ranks (0.057 serially)."""
+    import dolfinx
+    from fabric_dolfinx import sheet
+    B_in = 0.02
+    d = H.Drape(args(**QUICK, yarn_bending=B_in), comm)
+    assert d.ex.bending == pytest.approx(QUICK["bending"] + B_in)
+    d.run()
+    res = d.results()
+    assert max(res["penetration_max_mm"].values()) <= 0.1
+    assert res["energy_balance_rel_tool_work"] < 0.05
+    Eg = compat.form(sheet.in_plane_yarn_bending_energy(d.u, B_in))
+    E_in = comm.allreduce(dolfinx.fem.assemble_scalar(Eg), op=MPI.SUM)
+    assert 0.0 < E_in < d.history[-1].internal
+
+
 def test_contact_candidates_change_nothing(comm):
     """Contact candidates (default margin) against a full check of every node at every step
     (--contact-margin 0): the same history, bitwise, over 1500 steps of the quick drape (the
@@ -237,6 +256,8 @@ def test_bad_arguments(comm):
         H.Drape(args(min_dt_ratio=1.0), comm)
     with pytest.raises(ValueError, match=r"--jamming-angle must be in \(0, 90\) deg"):
         H.Drape(args(jamming_angle=95.0), comm)
+    with pytest.raises(ValueError, match=r"--yarn-bending must be a rigidity >= 0 \[N·m\]"):
+        H.Drape(args(yarn_bending=-0.1), comm)
     # shear locking on request: Table 2's Ẽb before, the bias case's 2e4 N after
     sy = H.Drape(args(n=4, jamming_angle=20.0), comm).fab.shear_yarn
     assert (sy.before_N, sy.after_N, sy.jamming_angle_deg) == (10.0, 2.0e4, 20.0)

@@ -205,6 +205,61 @@ def test_bending_energy_of_a_cylinder_about_a_yarn_axis(comm, axis):
     assert E == pytest.approx(exact, rel=2e-3)
 
 
+def _arc_in_plane(X, kappa):
+    """Bend the warp yarns (x) in the plane into arcs of curvature κ about (0, 1/κ) (isometric
+    along y: the weft lines stay straight radii)."""
+    R = 1.0 / kappa
+    r, th = R - X[:, 1], X[:, 0] / R
+    return np.stack([r * np.sin(th), R - r * np.cos(th), X[:, 2]], axis=1)
+
+
+def test_in_plane_yarn_bending_sees_only_the_geodesic_kink(comm):
+    """sheet.in_plane_yarn_bending_energy: zero for a sheet bent out of its plane (cylinders about
+    either yarn axis) and for homogeneous deformations; on a flat sheet the in-plane module's
+    energy (yarn_bending, tested against concentric arcs); unchanged when that flat arc is
+    then wrapped isometrically onto a cylinder (geodesic curvature is intrinsic), where the
+    total yarn kink grows."""
+    from fabric_dolfinx import yarn_bending
+    B, kappa, side = 0.1, 5.0, 0.08
+    sm, V, u, mat, L, U = make(comm, n=16, side=side, bending=B)
+    Eg = compat.form(sheet.in_plane_yarn_bending_energy(u, B))
+    Etot = compat.form(yarn_bending.energy(u, (ufl.as_vector((1.0, 0, 0)), ufl.as_vector((0, 1.0, 0))), B))
+    Eh = compat.form(sheet.bending_energy(u, B))
+
+    def energies():
+        return [comm.allreduce(dolfinx.fem.assemble_scalar(f), op=MPI.SUM) for f in (Eg, Etot, Eh)]
+    X = V.tabulate_dof_coordinates()[:, :3]
+    a = u.x.array.reshape(-1, 3)
+    hinge_scale = 0.5 * B * kappa ** 2 * (side / 2) ** 2          # ½·B·κ²·area [J]
+    for axis in (0, 1):
+        a[:] = 0.0
+        _cylinder(u, kappa, axis)
+        g, tot, h = energies()
+        assert h > 0.5 * hinge_scale
+        assert abs(g) < 1e-12 * h
+        assert tot == pytest.approx(h, rel=0.05)      # the total kink is the out-of-plane one here
+    # trellis shear by 30° with a rigid rotation: straight yarns, nothing stored
+    c30, s30 = math.cos(math.radians(30)), math.sin(math.radians(30))
+    Fh = np.array([[1.0, s30, 0], [0, c30, 0], [0, 0, 1.0]])
+    Q = np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]]) @ np.array([[1, 0, 0], [0, c30, -s30], [0, s30, c30]])
+    a[:] = X @ (Q @ Fh).T - X
+    assert abs(energies()[0]) < 1e-14
+    # in-plane arcs, flat: the in-plane module's energy to O(φ²)
+    P_arc = _arc_in_plane(X, kappa)
+    a[:] = P_arc - X
+    g_flat, tot_flat, h_flat = energies()
+    assert g_flat > 0.5 * hinge_scale and abs(h_flat) < 1e-12 * g_flat
+    assert g_flat == pytest.approx(tot_flat, rel=2e-3)
+    # the same flat arc wrapped onto a cylinder about y (isometric): the geodesic kink stays
+    k2 = 4.0
+    w = np.stack([np.sin(k2 * P_arc[:, 0]) / k2, P_arc[:, 1], (1 - np.cos(k2 * P_arc[:, 0])) / k2], axis=1)
+    a[:] = w - X
+    g_wrap, tot_wrap, _ = energies()
+    assert g_wrap == pytest.approx(g_flat, rel=0.02)
+    # the total kink adds the wrap's normal curvature: of the order of ½·B·k2²·area
+    assert tot_wrap - g_wrap > 0.3 * 0.5 * B * k2 ** 2 * (side / 2) ** 2
+
+
 def test_shell_bending_rigidity_is_the_laws_stress_through_the_thickness(comm):
     """B_shell·κ equals the moment of the law's stress under ε = κ·z, integrated through c."""
     from fabric_dolfinx import law
@@ -253,6 +308,13 @@ def test_stable_step_bounds_the_bending_frequency():
     lam = np.linalg.eigvalsh(s[:, None] * K.convert("dense").getDenseArray() * s[None, :]).max()
     exact = 2.0 / math.sqrt(lam)
     assert exact * 0.9 < ex.dt_estimate <= exact
+    # the yarns' in-plane bending (largest eigenvalue 8.05·B/(ρ·h⁴), half the hinge's) stays
+    # below the same bound, so B_out + B_in is a safe input
+    Eg = sheet.in_plane_yarn_bending_energy(u, B)
+    K = dolfinx.fem.petsc.assemble_matrix(compat.form(ufl.derivative(ufl.derivative(Eg, u, v), u, w)))
+    K.assemble()
+    lam = np.linalg.eigvalsh(s[:, None] * K.convert("dense").getDenseArray() * s[None, :]).max()
+    assert 0.6 * 2.0 / math.sqrt(lam) < ex.dt_estimate <= 2.0 / math.sqrt(lam)
     with pytest.raises(ValueError, match="bending_rigidity_Nm"):
         ExplicitDynamics(u, ufl.derivative(Eb, u, v), areal_density_kg_per_m2=RHO,
                          cell_stiffness=lambda: np.zeros(1), bending_rigidity_Nm=-1.0)

@@ -22,6 +22,9 @@ Set-up (SI; choices the paper does not state are ours and documented here):
   paper's S3R shells do (``--bending dry``: a dry fabric's 2e-4 N·m, which wrinkles into the
   clearance instead of shearing; see fabric_dolfinx.sheet and docs/drape.md). After closing, a
   40 ms hold at a damping of 100/s brings the sheet to rest (dynamic relaxation; K/U ~ 3e-4).
+  ``--yarn-bending B`` adds the yarns' in-plane (geodesic) bending (an option the paper's law
+  has not; sheet.in_plane_yarn_bending_energy): with 0.1 N·m the twice-finer mesh (n = 50)
+  runs to the end without shear locking (docs/drape.md, session 10).
   The law's total form by default; ``--form incremental``
   stores the yarn vectors and forces at the quadrature points, committed by the solver every
   step (U is then the internal force's work).
@@ -105,6 +108,10 @@ def add_arguments(p):
                         "carries, as the paper's S3R shells: Ẽa·c²/(12·s) = 0.404 N·m; the "
                         "default) or 'dry' (a dry E-glass plain weave's cantilever value, "
                         "2e-4 N·m); 0 = membrane only")
+    p.add_argument("--yarn-bending", type=float, default=0.0,
+                   help="in-plane (geodesic) bending rigidity of the yarns [N·m] >= 0 "
+                        "(sheet.in_plane_yarn_bending_energy; sets a length against mesh-scale "
+                        "in-plane buckling of compressed yarns); default 0 (the paper's law)")
     p.add_argument("--compression", choices=sheet.COMPRESSION, default="full",
                    help="yarn compression: full (published law), none, softened")
     p.add_argument("--softening", type=float, default=0.1, help="compression factor for 'softened'")
@@ -172,6 +179,9 @@ def _check(args):
     args.bending = bending_rigidity_Nm(args.bending)     # 'shell' / 'dry' given in code
     if not (math.isfinite(args.bending) and args.bending >= 0):
         raise ValueError(f"--bending must be 'shell', 'dry' or a rigidity >= 0 [N·m], got {args.bending}")
+    yb = getattr(args, "yarn_bending", 0.0)
+    if not (math.isfinite(yb) and yb >= 0):
+        raise ValueError(f"--yarn-bending must be a rigidity >= 0 [N·m], got {yb}")
     if not (math.isfinite(args.damping) and args.damping >= 0):
         raise ValueError(f"--damping must be >= 0 [1/s], got {args.damping}")
     hd = getattr(args, "hold_damping", None)
@@ -251,6 +261,13 @@ class Drape:
             internal = internal + ufl.derivative(Eb, u, v)
             if energy is not None:
                 energy = energy + Eb
+        #: in-plane yarn bending rigidity [N·m] (0: none, the paper's law)
+        self.yarn_bending = getattr(args, "yarn_bending", 0.0)
+        if self.yarn_bending > 0:
+            Eg = sheet.in_plane_yarn_bending_energy(u, self.yarn_bending)
+            internal = internal + ufl.derivative(Eg, u, v)
+            if energy is not None:
+                energy = energy + Eg
         self.internal_form = internal
         gap = args.gap
         holder = args.holder_force > 0
@@ -282,7 +299,7 @@ class Drape:
             dt_factor=args.dt_factor, reference_speed_m_per_s=args.speed,
             min_dt_ratio=self.min_dt_ratio,
             contact_margin_m=getattr(args, "contact_margin", None),
-            bending_rigidity_Nm=args.bending)
+            bending_rigidity_Nm=args.bending + self.yarn_bending)
         self.t_end = self.upper.motion.duration_s + args.hold
         self.angle_q = mat.qmap.function((), "yarn_angle_deg")
         self.angle_c = mat.qmap.compile(mat.yarn_angle_deg())
@@ -666,6 +683,7 @@ def run(args, out, log):
     return {"config": {"n": args.n, "num_cells": 2 * args.n ** 2, "speed_m_per_s": args.speed,
                        "ramp_s": args.ramp, "hold_s": args.hold, "mass_scaling": args.mass_scaling,
                        "damping_per_s": args.damping, "bending_rigidity_Nm": args.bending,
+                       "yarn_bending_Nm": drape.yarn_bending,
                        "hold_damping_per_s": drape.hold_damping,
                        "compression": args.compression, "softening": args.softening,
                        "gap_m": args.gap, "penalty_factor": args.penalty_factor,
@@ -706,7 +724,8 @@ STUDY = {
         {"n": 12, "mass_scaling": 100.0}, {"dt_factor": 2.0},
         {"bending": 2e-4}, {"bending": 2e-4, "hold": 0.01, "hold_damping": 20.0},
         {"hold": 0.01, "hold_damping": 20.0}, {"n": 35}, {"n": 50, "jamming_angle": 20.0},
-        {"rim_radius": 0.003})]
+        {"rim_radius": 0.003}, {"yarn_bending": 0.1}, {"n": 35, "yarn_bending": 0.1},
+        {"n": 50, "yarn_bending": 0.1})]
             # the scatter under small changes of the path (time step), bending on and off
             + [{"frames": 0, "dt_factor": f, **b} for b in ({}, {"bending": 0.0})
                for f in (0.7, 0.8, 0.85)],

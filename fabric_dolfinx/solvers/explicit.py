@@ -17,8 +17,10 @@ frequency (2·k/m when a tool such as a blank holder squeezes the sheet against 
 A bending rigidity B [N·m] (``bending_rigidity_Nm``, the hinge of fabric_dolfinx.sheet) adds
 C_B·B/(ρ·h_e⁴) to each cell's ω²: the largest eigenvalue of M⁻¹K_b of the hinge on a flat
 structured grid is 16.1–16.2·B/(ρ·h⁴) (h the smallest altitude; measured, n = 6 and 12), and
-C_B = 18 keeps a margin (tested). It matters on fine meshes: at the drape's default mesh and the
-shell's B = 0.4 N·m it is 0.5 % of ω_m², at 0.6 mm cells a third.
+C_B = 18 keeps a margin (tested). It matters on fine meshes: at the drape's default mesh and
+the shell's B = 0.4 N·m it is 0.5 % of ω_m², at 0.6 mm cells a third. The yarns' in-plane
+bending (sheet.in_plane_yarn_bending_energy) has 8.05·B/(ρ·h⁴) (measured, tested), so a caller
+with both passes their sum.
 Δt = dt_factor·Δt_est, re-estimated every ``dt_update_every`` steps.
 
 Contact candidates: a tool whose gap is bounded by the motion (``RigidTool.gap_bounded_by_motion``:
