@@ -326,8 +326,8 @@ def test_liftoff_angle_against_a_numerical_tangent():
 # ------------------------------------------------------------------- full runs (slow)
 #: measured (docs/drape.md; shell bending, at rest after a 40 ms hold at 100/s): default n = 25
 #: serial 38.37°, 2 ranks 38.46°, half speed 38.43°, n = 35 35.32°; n = 50 stops [dt_collapsed]
-#: (flange cells next to the cavity's rim fold), 48.85° with --jamming-angle 20; fishnet sampled
-#: alike 43.6° (n = 25)
+#: (flange cells next to the cavity's rim fold), 48.85° with --jamming-angle 20, 47.86° with
+#: --yarn-bending 0.1 (both at rest, the sheet on the dome); fishnet sampled alike 43.6° (n = 25)
 _full = {}
 
 
@@ -389,8 +389,9 @@ def test_full_drape_ranks_within_1_degree(comm):
 @pytest.mark.slow
 @pytest.mark.xfail(strict=False, reason="at n = 50 cells of the flange next to the cavity's rim "
                    "fold (Table 2's constant shear rigidity has no locking) and the run stops "
-                   "[dt_collapsed]; with shear locking below 20 deg it gives 48.85 deg, n = 35 35.3 deg, "
-                   "against 38.4 deg at n = 25, see docs/drape.md")
+                   "[dt_collapsed]; regularised (shear locking below 20 deg, or the yarns' in-plane "
+                   "bending 0.1 N.m) it lies on the dome and gives 48.85 / 47.86 deg, against "
+                   "38.4 deg at n = 25 where a bulge lifts the sheet off the dome, see docs/drape.md")
 def test_full_drape_twice_finer_mesh_within_1_5_degrees(comm):
     assert _equator_change(comm, {}, comm, {"n": 50}) < 1.5
 
