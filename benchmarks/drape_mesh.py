@@ -3,11 +3,17 @@
 Runs the default hemisphere drape (serial) at several mesh sizes n (2n² triangles on the quarter
 blank), or reads the results.json of runs made before, and charts the FE equator angle, the
 fishnet sampled as the FE is at the same spacing, the fishnet's dome-side limit and the paper's
-window against the cell size; prints a table. The large meshes are slow (n = 50: ~6 min,
-n = 100: ~1 h on these machines).
+window against the cell size; prints a table. The large meshes are slow (n = 50: 10–15 min,
+n = 70: ~25 min on these machines; the default model needs a regulariser beyond n = 35, e.g.
+``--variant "shear locking below 20°" "--jamming-angle 20"``: docs/drape.md).
 
     python3 benchmarks/drape_mesh.py [--n 12 18 25 35 50] [--runs benchmarks/out/drape_mesh]
-                                     [--out docs/img/drape_mesh.png] [--reuse]
+                                     [--out docs/img/drape_mesh.png] [--reuse | --only-read]
+                                     [--variant LABEL "SCENE ARGS" ...]
+
+Each ``--variant`` is a series of its own (runs in ``<runs>/<label as a folder name>/n<N>``),
+e.g. ``--variant "shear locking below 20°" "--jamming-angle 20"``; without one, the scene's
+defaults (runs in ``<runs>/n<N>``, as before). A run that stops is left out of the chart.
 """
 import argparse
 import json
@@ -32,11 +38,14 @@ def fishnet_at_liftoff_deg():
     return th, float(np.interp(np.radians(th) * H.DOME_RADIUS_M, s, np.minimum(a, 180.0 - a)))
 
 
-def run(n: int, out: Path, reuse: bool) -> dict:
+def run(n: int, out: Path, reuse: bool, extra=(), only_read=False) -> dict:
     res = out / "results.json"
-    if not (reuse and res.exists()):
+    if only_read and not res.exists():
+        print(f"n = {n}: no {res}; left out of the chart", flush=True)
+        return None
+    if not ((reuse or only_read) and res.exists()):
         cmd = [sys.executable, "-m", "fabric_dolfinx", "run", "hemisphere-drape", "--n", str(n),
-               "--frames", "0", "--out", str(out)]
+               "--frames", "0", "--out", str(out), *extra]
         print(" ".join(cmd), flush=True)
         rc = subprocess.run(cmd, cwd=ROOT).returncode
         if rc != 0:                   # e.g. 4: unstable or collapsing time step (the CLI says why)
@@ -52,37 +61,55 @@ def main():
                     help="one folder n<N> per run")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "img" / "drape_mesh.png")
     ap.add_argument("--reuse", action="store_true", help="read results.json where it exists")
+    ap.add_argument("--only-read", action="store_true",
+                    help="run nothing: chart the results.json that exist (e.g. runs made by hand)")
+    ap.add_argument("--variant", nargs=2, action="append", metavar=("LABEL", "ARGS"),
+                    help="a series: its label and the scene arguments (one string); repeatable")
     a = ap.parse_args()
-    rows = []
-    for n in sorted(a.n):
-        r = run(n, a.runs / f"n{n}", a.reuse)
-        if r is None:
-            continue
-        fe, kin = r["fe"], r["kinematic"]
-        rows.append((n, 160.0 / n, fe["equator_diagonal_angle_deg"], kin["equator_sampled_like_fe_deg"],
-                     kin["equator_diagonal_angle_deg"], fe["steps"], fe["wall_time_s"]))
-    print(f"{'n':>4} {'h [mm]':>7} {'FE [deg]':>9} {'fishnet alike':>14} {'steps':>7} {'wall [s]':>9}")
-    for n, h, eq, alike, lim, steps, wall in rows:
-        print(f"{n:4d} {h:7.2f} {eq:9.2f} {alike:14.2f} {steps:7d} {wall:9.1f}")
-    for (n0, _, e0, *_), (n1, _, e1, *_) in zip(rows, rows[1:]):
-        print(f"n = {n0} -> {n1}: change {e1 - e0:+.2f} deg")
+    variants = a.variant or [("the scene's defaults", "")]
+    series = []
+    for label, extra in variants:
+        folder = a.runs if not a.variant else a.runs / "".join(c if c.isalnum() else "_" for c in label)
+        rows = []
+        for n in sorted(a.n):
+            r = run(n, folder / f"n{n}", a.reuse, extra.split(), a.only_read)
+            if r is None:
+                continue
+            fe, kin = r["fe"], r["kinematic"]
+            rows.append((n, 160.0 / n, fe["equator_diagonal_angle_deg"],
+                         kin["equator_sampled_like_fe_deg"], kin["equator_diagonal_angle_deg"],
+                         fe["steps"], fe["wall_time_s"]))
+        print(f"{label} ({extra or 'no arguments'}):")
+        print(f"{'n':>4} {'h [mm]':>7} {'FE [deg]':>9} {'fishnet alike':>14} {'steps':>7} {'wall [s]':>9}")
+        for n, h, eq, alike, lim, steps, wall in rows:
+            print(f"{n:4d} {h:7.2f} {eq:9.2f} {alike:14.2f} {steps:7d} {wall:9.1f}")
+        for (n0, _, e0, *_), (n1, _, e1, *_) in zip(rows, rows[1:]):
+            print(f"n = {n0} -> {n1}: change {e1 - e0:+.2f} deg")
+        series.append((label, rows))
+    alike = {r[0]: (r[1], r[3], r[4]) for _, rows in series for r in rows}
+    if not alike:
+        raise SystemExit("no run finished: nothing to chart")
     plt = post.plt()
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    h = [r[1] for r in rows]
+    fig, ax = plt.subplots(figsize=(6.4, 5.6))
     ax.axhspan(34.0, 39.0, color="0.9", label="issue's window 34–39°")
-    ax.plot(h, [r[2] for r in rows], "o-", label="FE (explicit, the scene's defaults)")
-    ax.plot(h, [r[3] for r in rows], "s--", label="fishnet sampled as the FE is")
-    ax.axhline(rows[0][4], color="k", lw=0.8, ls=":", label=f"fishnet at the equator {rows[0][4]:.2f}°")
+    for label, rows in series:
+        ax.plot([r[1] for r in rows], [r[2] for r in rows], "o-", label=f"FE: {label}")
+        for n, hh, eq, *_ in rows:
+            ax.annotate(f"n={n}", (hh, eq), textcoords="offset points", xytext=(4, 4), fontsize=8)
+    ns = sorted(alike)
+    ax.plot([alike[n][0] for n in ns], [alike[n][1] for n in ns], "s--", color="0.4",
+            label="fishnet sampled as the FE is")
+    lim = alike[ns[0]][2]
+    ax.axhline(lim, color="k", lw=0.8, ls=":", label=f"fishnet at the equator {lim:.2f}°")
     th_t, lift = fishnet_at_liftoff_deg()
     print(f"fishnet at the lift-off polar angle {th_t:.2f} deg: {lift:.2f} deg")
     ax.axhline(lift, color="C0", lw=0.8, ls="-.",
                label=f"fishnet at the taut sheet's lift-off ({th_t:.1f}°): {lift:.2f}°")
-    for n, hh, eq, *_ in rows:
-        ax.annotate(f"n={n}", (hh, eq), textcoords="offset points", xytext=(4, 4), fontsize=8)
     ax.set_xlabel("cell size h = 160 mm / n [mm]")
     ax.set_ylabel("yarn angle at the equator, diagonal [deg]")
     ax.set_title("Hemisphere drape: equator angle against the mesh")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2)
+    fig.tight_layout()
     print(f"wrote {post.save_figure(fig, a.out)}")
 
 

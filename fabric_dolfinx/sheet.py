@@ -64,20 +64,27 @@ def current_normal(u, t1, t2):
     return n / ufl.sqrt(ufl.dot(n, n))
 
 
+def _facet_terms(u, rigidity_Nm, t1, t2, name):
+    """(B, mesh, t1, t2, n, dS) of a facet energy: B checked (ValueError naming ``name`` unless
+    0 ≤ B < ∞), the reference tangents as UFL vectors, the current cell normal and the dS
+    measure (one point per facet)."""
+    B = float(rigidity_Nm)
+    if not (B >= 0.0 and np.isfinite(B)):
+        raise ValueError(f"{name} must be >= 0 N·m and finite, got {rigidity_Nm!r}")
+    mesh = u.function_space.mesh
+    t1, t2 = ufl.as_vector(t1), ufl.as_vector(t2)
+    dS = ufl.dS(domain=mesh, metadata={"quadrature_degree": 1})
+    return B, mesh, t1, t2, current_normal(u, t1, t2), dS
+
+
 def bending_energy(u, rigidity_Nm, t1=(1.0, 0.0, 0.0), t2=(0.0, 1.0, 0.0), symmetry=()):
     """UFL form of the hinge bending energy [J] (see module docstring).
 
     rigidity_Nm : B [N·m] ≥ 0. symmetry : sequence of (ds measure restricted to the symmetry
     edge, unit normal of the symmetry plane as a tuple)."""
-    B = float(rigidity_Nm)
-    if not (B >= 0.0 and np.isfinite(B)):
-        raise ValueError(f"rigidity_Nm must be >= 0 N·m, got {rigidity_Nm!r}")
-    mesh = u.function_space.mesh
-    t1, t2 = ufl.as_vector(t1), ufl.as_vector(t2)
-    n = current_normal(u, t1, t2)
+    B, mesh, t1, t2, n, dS = _facet_terms(u, rigidity_Nm, t1, t2, "rigidity_Nm")
     A = ufl.CellVolume(mesh)
     Fa = ufl.FacetArea(mesh)
-    dS = ufl.dS(domain=mesh, metadata={"quadrature_degree": 1})
     E = B / (2.0 * ufl.avg(A) / ufl.avg(Fa)) * (1.0 - ufl.dot(n("+"), n("-"))) * dS
     for ds, e in symmetry:
         e = ufl.as_vector(e)
@@ -104,15 +111,9 @@ def in_plane_yarn_bending_energy(u, rigidity_Nm, t1=(1.0, 0.0, 0.0), t2=(0.0, 1.
     its geodesic curvature. No term on the symmetry edges: a yarn may kink there (natural
     boundary). rigidity_Nm : B [N·m] ≥ 0, the yarn's in-plane EI over its spacing (bounds for
     Table 1's yarns in fabric_dolfinx.yarn_bending); t1, t2 : the yarn reference directions."""
-    B = float(rigidity_Nm)
-    if not (B >= 0.0 and np.isfinite(B)):
-        raise ValueError(f"yarn_bending_Nm must be >= 0 N·m and finite, got {rigidity_Nm!r}")
-    mesh = u.function_space.mesh
-    t1, t2 = ufl.as_vector(t1), ufl.as_vector(t2)
-    n = current_normal(u, t1, t2)
+    B, mesh, t1, t2, n, dS = _facet_terms(u, rigidity_Nm, t1, t2, "yarn_bending_Nm")
     F = ufl.Identity(len(u)) + ufl.grad(u)
     h = 2.0 * ufl.avg(ufl.CellVolume(mesh)) / ufl.avg(ufl.FacetArea(mesh))
-    dS = ufl.dS(domain=mesh, metadata={"quadrature_degree": 1})
     E = 0
     for d in (t1, t2):
         t = F * d

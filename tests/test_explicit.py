@@ -258,6 +258,11 @@ def test_in_plane_yarn_bending_sees_only_the_geodesic_kink(comm):
     assert g_wrap == pytest.approx(g_flat, rel=0.02)
     # the total kink adds the wrap's normal curvature: of the order of ½·B·k2²·area
     assert tot_wrap - g_wrap > 0.3 * 0.5 * B * k2 ** 2 * (side / 2) ** 2
+    for bad in (-0.1, float("inf")):
+        with pytest.raises(ValueError, match="yarn_bending_Nm must be >= 0 N·m"):
+            sheet.in_plane_yarn_bending_energy(u, bad)
+        with pytest.raises(ValueError, match="rigidity_Nm must be >= 0 N·m"):
+            sheet.bending_energy(u, bad)
 
 
 def test_shell_bending_rigidity_is_the_laws_stress_through_the_thickness(comm):
