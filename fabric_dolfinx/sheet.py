@@ -65,16 +65,18 @@ def current_normal(u, t1, t2):
 
 
 def _facet_terms(u, rigidity_Nm, t1, t2, name):
-    """(B, mesh, t1, t2, n, dS) of a facet energy: B checked (ValueError naming ``name`` unless
-    0 ≤ B < ∞), the reference tangents as UFL vectors, the current cell normal and the dS
-    measure (one point per facet)."""
+    """(B, mesh, t1, t2, n, h_F, dS) of a facet energy: B checked (ValueError naming ``name``
+    unless 0 ≤ B < ∞), the reference tangents as UFL vectors, the current cell normal, the mean
+    height h_F = 2·avg(A)/|F| of the two cells over a facet and the dS measure (one point per
+    facet)."""
     B = float(rigidity_Nm)
     if not (B >= 0.0 and np.isfinite(B)):
         raise ValueError(f"{name} must be >= 0 N·m and finite, got {rigidity_Nm!r}")
     mesh = u.function_space.mesh
     t1, t2 = ufl.as_vector(t1), ufl.as_vector(t2)
     dS = ufl.dS(domain=mesh, metadata={"quadrature_degree": 1})
-    return B, mesh, t1, t2, current_normal(u, t1, t2), dS
+    h = 2.0 * ufl.avg(ufl.CellVolume(mesh)) / ufl.avg(ufl.FacetArea(mesh))
+    return B, mesh, t1, t2, current_normal(u, t1, t2), h, dS
 
 
 def bending_energy(u, rigidity_Nm, t1=(1.0, 0.0, 0.0), t2=(0.0, 1.0, 0.0), symmetry=()):
@@ -82,10 +84,10 @@ def bending_energy(u, rigidity_Nm, t1=(1.0, 0.0, 0.0), t2=(0.0, 1.0, 0.0), symme
 
     rigidity_Nm : B [N·m] ≥ 0. symmetry : sequence of (ds measure restricted to the symmetry
     edge, unit normal of the symmetry plane as a tuple)."""
-    B, mesh, t1, t2, n, dS = _facet_terms(u, rigidity_Nm, t1, t2, "rigidity_Nm")
+    B, mesh, t1, t2, n, h, dS = _facet_terms(u, rigidity_Nm, t1, t2, "rigidity_Nm")
     A = ufl.CellVolume(mesh)
     Fa = ufl.FacetArea(mesh)
-    E = B / (2.0 * ufl.avg(A) / ufl.avg(Fa)) * (1.0 - ufl.dot(n("+"), n("-"))) * dS
+    E = B / h * (1.0 - ufl.dot(n("+"), n("-"))) * dS
     for ds, e in symmetry:
         e = ufl.as_vector(e)
         E = E + B / (2.0 * A / Fa) * ufl.dot(n, e) ** 2 * ds
@@ -111,9 +113,8 @@ def in_plane_yarn_bending_energy(u, rigidity_Nm, t1=(1.0, 0.0, 0.0), t2=(0.0, 1.
     its geodesic curvature. No term on the symmetry edges: a yarn may kink there (natural
     boundary). rigidity_Nm : B [N·m] ≥ 0, the yarn's in-plane EI over its spacing (bounds for
     Table 1's yarns in fabric_dolfinx.yarn_bending); t1, t2 : the yarn reference directions."""
-    B, mesh, t1, t2, n, dS = _facet_terms(u, rigidity_Nm, t1, t2, "yarn_bending_Nm")
+    B, mesh, t1, t2, n, h, dS = _facet_terms(u, rigidity_Nm, t1, t2, "yarn_bending_Nm")
     F = ufl.Identity(len(u)) + ufl.grad(u)
-    h = 2.0 * ufl.avg(ufl.CellVolume(mesh)) / ufl.avg(ufl.FacetArea(mesh))
     E = 0
     for d in (t1, t2):
         t = F * d
