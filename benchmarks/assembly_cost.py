@@ -1,7 +1,7 @@
 """Cost of assembling residual + Jacobian with the fabric law vs a plain neo-Hookean residual.
 
-Same mesh, same P1/Q1 space, same quadrature degree. Prints measured ratios (the goals of the
-law issue: total ≤ 2×, incremental ≤ 3× including its state update). Run:
+Same mesh, same P1/Q1 space, same quadrature degree. Prints measured ratios (the project's
+goals: total ≤ 2×, incremental ≤ 3× including its state update). Run:
 
     python benchmarks/assembly_cost.py [--n 200] [--cell quadrilateral] [--repeat 5]
     mpirun -n 2 python benchmarks/assembly_cost.py

@@ -6,7 +6,7 @@
 Default run: aligned mesh h = 12.8 mm (1152 P1 triangles, 1 point; the scene's default since the
 study found it the cheapest meeting the goal), Table 1 yarns, E_M = 0,
 jamming 15 N -> 2e4 N at 56.4°, G_reg = 1 N/m, to 25 % elongation with stops at
-5/10/12/15/20/25 %. Goals (issue 5): <= 4 Newton iterations per step on average, <= 30 s on
+5/10/12/15/20/25 %. Goals: <= 4 Newton iterations per step on average, <= 30 s on
 2 cores. Times: "setup" = mesh + forms (JIT from the cache after the first run) + state,
 "solve" = the load path with the per-step measurements. The first repeat includes JIT
 compilation if the cache is cold; the best of the repeats is reported.
@@ -24,7 +24,7 @@ import numpy as np
 from mpi4py import MPI
 
 from fabric_dolfinx import post
-from fabric_dolfinx.scenes import bias_extension as bx
+from fabric_dolfinx.cases import bias_extension as bx
 
 comm = MPI.COMM_WORLD
 
@@ -101,19 +101,19 @@ def studies():
              ("aligned P1, 1 pt, h 6.4", dict()),
              ("aligned P1, 1 pt, h 4.5", dict(h_m=0.0045)),
              ("aligned P1, 1 pt, h 3.2", dict(h_m=0.0032)),
-             ("aligned P2, 3 pts, h 6.4", dict(element_degree=2)),
+             ("aligned P2, 3 pts, h 6.4", dict(degree=2)),
              ("axis Q1, 1 pt (reduced), h 6.4", dict(mesh_kind="axis-quad", quadrature_degree=1)),
              ("axis Q1, 1 pt (reduced), h 3.2", dict(mesh_kind="axis-quad", quadrature_degree=1,
                                                      h_m=0.0032)),
-             ("axis Q2, 2x2 (reduced), h 6.4", dict(mesh_kind="axis-quad", element_degree=2,
+             ("axis Q2, 2x2 (reduced), h 6.4", dict(mesh_kind="axis-quad", degree=2,
                                                     quadrature_degree=2)),
-             ("axis Q2, 2x2 (reduced), h 3.2", dict(mesh_kind="axis-quad", element_degree=2,
+             ("axis Q2, 2x2 (reduced), h 3.2", dict(mesh_kind="axis-quad", degree=2,
                                                     quadrature_degree=2, h_m=0.0032)),
              ("LOCKS axis Q1, 2x2 (full), h 6.4", dict(mesh_kind="axis-quad")),
-             ("LOCKS axis Q2, 3x3 (full), h 6.4", dict(mesh_kind="axis-quad", element_degree=2,
+             ("LOCKS axis Q2, 3x3 (full), h 6.4", dict(mesh_kind="axis-quad", degree=2,
                                                        quadrature_degree=4)),
              ("LOCKS unstructured P1, 1 pt, h 6.4", dict(mesh_kind="unstructured")),
-             ("unstructured P2, 3 pts, h 6.4", dict(mesh_kind="unstructured", element_degree=2)),
+             ("unstructured P2, 3 pts, h 6.4", dict(mesh_kind="unstructured", degree=2)),
              ("LOCKS axis-tri P1 '/', 1 pt, h 6.4", dict(mesh_kind="axis-tri"))]
     out["discretisations_15"] = []
     for name, kw in discs:
@@ -137,14 +137,15 @@ def studies():
         out["discretisations_15"].append(row)
 
     # 3. G_reg, 4. quarter, 5. form, 6. Ẽb after jamming: default mesh, jamming, to 25 %
-    variants = [("G_reg 1 N/m (default)", dict()), ("G_reg 0", dict(shear_reg_N_per_m=0.0)),
-                ("G_reg 0.1 N/m", dict(shear_reg_N_per_m=0.1)),
-                ("G_reg 10 N/m", dict(shear_reg_N_per_m=10.0)),
+    variants = [("G_reg 1 N/m (default)", dict()),
+                ("G_reg 0", dict(shear_regularisation_N_per_m=0.0)),
+                ("G_reg 0.1 N/m", dict(shear_regularisation_N_per_m=0.1)),
+                ("G_reg 10 N/m", dict(shear_regularisation_N_per_m=10.0)),
                 ("quarter model", dict(quarter=True)), ("incremental form", dict(form="incremental")),
                 ("Ẽb_after 5e4 N", dict(after_N=5e4)), ("Ẽb_after 1e5 N", dict(after_N=1e5)),
                 ("Ẽb_after 2e5 N", dict(after_N=2e5)), ("Ẽb_after 1e6 N", dict(after_N=1e6)),
                 ("aligned h 3.2", dict(h_m=0.0032)),
-                ("axis Q2 2x2 h 6.4", dict(mesh_kind="axis-quad", element_degree=2,
+                ("axis Q2 2x2 h 6.4", dict(mesh_kind="axis-quad", degree=2,
                                            quadrature_degree=2))]
     out["variants_25"] = []
     for name, kw in variants:

@@ -24,20 +24,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import numpy as np  # noqa: E402
 from mpi4py import MPI  # noqa: E402
 
-from fabric_dolfinx import kinematic  # noqa: E402
-from fabric_dolfinx.scenes import hemisphere_drape as H  # noqa: E402
-
-
-def scene_args(n, form="total"):
-    p = argparse.ArgumentParser()
-    H.add_arguments(p)
-    a = p.parse_args(["--n", str(n), "--frames", "0", "--form", form])
-    a.quiet = True
-    return a
+from fabric_dolfinx import fishnet  # noqa: E402
+from fabric_dolfinx.cases.drape import Drape, DrapeConfig, moulds  # noqa: E402
 
 
 def step_ratio(n, steps, comm, chunks, form="total"):
-    d = H.Drape(scene_args(n, form), comm)
+    d = Drape(DrapeConfig(n=n, frames=0, form=form), comm)
     ex = d.ex
     ex.run(1.0, max_steps=20)                   # warm-up (JIT, caches)
     k = max(1, steps // chunks)
@@ -68,7 +60,9 @@ def main():
     rows = []
     for n, steps in ((25, a.steps), (a.large_n, max(20, a.steps // 10))):
         rows.append(step_ratio(n, steps, comm, max(1, a.chunks), a.form))
-    tk = min(kinematic.fishnet_drape(spacing_m=0.001).wall_time_s for _ in range(3))
+    tk = min(fishnet.fishnet_drape(side_m=moulds.BLANK_SIDE_M, spacing_m=0.001,
+                                   dome_radius_m=moulds.DOME_RADIUS_M).wall_time_s
+             for _ in range(3))
     if comm.rank == 0:
         print(f"ranks: {comm.size}, form: {a.form}")
         for cells, per_step, bare, ratio, ratio_run, (k, U, K, W) in rows:

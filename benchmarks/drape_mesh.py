@@ -26,16 +26,18 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
-from fabric_dolfinx import kinematic, post  # noqa: E402
-from fabric_dolfinx.scenes import hemisphere_drape as H  # noqa: E402
+from fabric_dolfinx import fishnet, post  # noqa: E402
+from fabric_dolfinx.cases.drape import DrapeConfig, measures  # noqa: E402
 
 
 def fishnet_at_liftoff_deg():
     """(θ_t, angle) [deg]: the closed-form lift-off polar angle of a taut sheet and the fishnet's
     diagonal angle there (1 mm net): where a sheet that bridges the corner stops shearing."""
-    th = H.liftoff_polar_angle_deg(H.DOME_RADIUS_M, 0.58e-3, H.CAVITY_RADIUS_M, H.FLANGE_GAP_M)
-    s, a = kinematic.fishnet_drape(spacing_m=0.001).diagonal()
-    return th, float(np.interp(np.radians(th) * H.DOME_RADIUS_M, s, np.minimum(a, 180.0 - a)))
+    cfg = DrapeConfig()
+    R = cfg.dome_radius_m
+    th = measures.liftoff_polar_angle_deg(R, cfg.fabric().thickness_m, cfg.cavity_radius, cfg.gap)
+    s, a = fishnet.fishnet_drape(side_m=cfg.blank_side_m, spacing_m=0.001, dome_radius_m=R).diagonal()
+    return th, float(np.interp(np.radians(th) * R, s, np.minimum(a, 180.0 - a)))
 
 
 def run(n: int, out: Path, reuse: bool, extra=(), only_read=False) -> dict:
@@ -91,7 +93,7 @@ def main():
         raise SystemExit("no run finished: nothing to chart")
     plt = post.plt()
     fig, ax = plt.subplots(figsize=(6.4, 5.6))
-    ax.axhspan(34.0, 39.0, color="0.9", label="issue's window 34–39°")
+    ax.axhspan(34.0, 39.0, color="0.9", label="window 34–39° about the paper's 35.2°")
     for label, rows in series:
         ax.plot([r[1] for r in rows], [r[2] for r in rows], "o-", label=f"FE: {label}")
         for n, hh, eq, *_ in rows:

@@ -25,76 +25,38 @@ from fabric_dolfinx.material import FabricMaterial
 from fabric_dolfinx.solvers import SNESProblem
 
 
-#: linear solvers of the Newton steps (PETSc options). Measured at 102 400 cells (session 3,
-#: 2-core VM; "phases" from PETSc's log events; solve = the Newton solve alone):
-#: - default "mumps" = LU (the scenes' solver before session 5): 17.6 s on 1 rank (factorisation 15.7 s), 11.2 s on 2
-#:   ranks in one quiet pair (1.58); whole process 16.3 -> 14.4 s (medians of 3 pairs, 1.13);
-#:   18.9 -> 16.1 s in a loaded session (1.17).
-#: - "mumps-ldlt" (SNESProblem(symmetric=True): the total form's tangent is symmetric): solve
-#:   10.5–10.9 s on 1 rank (Cholesky factorisations 9.4 s of it), 6.6–7.2 s on 2 ranks: speed-up
-#:   1.47–1.60; whole process 12.0 -> 8.2 s (medians, 1.45). 1.6x faster than LU on 1 rank. The
-#:   scenes' default since session 5, with MUMPS's null-pivot detection (ICNTL(24) = 1), which
-#:   SNESProblem(symmetric=True) sets: without it one dry start from the exactly singular
-#:   tangent failed on PETSc 3.22 with 2 ranks. The simple-shear scene at 102 400 cells:
-#:   468.9 s serially, 322.9 s on 2 ranks (1.45; LU 613.6 / 432.8 s, 1.42, in another hour).
-#:   This benchmark an hour later (farm-bench, 3 alternating pairs, whole process): 15.1 s on 1
-#:   rank, 12.7 s on 2 (1.19; factorisations 10.6–11.7 s against 8.8–10.5 s), ICNTL(24) on or
-#:   off alike (8.8–9.5 s), while two concurrent serial copies took 15.0–17.5 s against
-#:   12.6–14.1 s for one: the 2-rank factorisation is the part that varies most with the hour.
-#: - Work per rank (MUMPS RINFO(3), LU, 40 000 cells): 1.38e9 and 1.39e9 flops on the 2 ranks,
-#:   2.77e9 in all, against 3.19e9 on 1 rank: balanced, and 13 % less in all than serially, so
-#:   each rank has 43 % of the serial work; the 2-rank factorisation still runs at ~1.4x, not
-#:   the 2.3x of the flop count (or 1.9x with the 1.2x slowdown of two concurrent copies): most
-#:   likely MUMPS's parallel overhead (fronts split between the ranks, their messages; not
-#:   measured), not the balance. MUMPS's own timers (--icntl 4=2), LDLᵀ at 102 400 cells, same
-#:   hour: 1 rank 2.8–3.3 s per factorisation of 5.5e9 flops (1.9 Gflop/s); 2 ranks 2.2–2.3 s
-#:   for 2.7e9 flops each (1.2 Gflop/s a rank): 0.65 of the serial rate per rank = 0.83 (the
-#:   contention of two concurrent copies, 1/1.2) x 0.78 (MUMPS's parallel overhead).
-#: - With OpenBLAS instead of Debian's default reference BLAS (apt-get install libopenblas0-serial,
-#:   or LD_LIBRARY_PATH=/usr/lib/x86_64-linux-gnu/openblas-serial): LDLᵀ solve 4.9–5.1 s on 1 rank,
-#:   3.2–3.3 s on 2 (1.47–1.58); whole process 5.85 -> 4.02 s (medians, 1.45). LU: 6.7 s on 1 rank.
-#: - METIS or SCOTCH ordering (mumps-metis, mumps-scotch: ICNTL(7) = 5, 3): Debian 12's MUMPS has
-#:   neither and falls back to PORD (its verbose output: "Ordering based on PORD", 1.1e10 flops
-#:   per factorisation; AMD, ICNTL(7) = 0: 2.3e10). Parallel analysis (ICNTL(28) = 2 with PT-Scotch or ParMETIS): "Error in external
-#:   library" in the symbolic factorisation of Debian 12's MUMPS. (Before session 3 the
-#:   mat_mumps_* options never reached MUMPS — SNESProblem dropped them before the first
-#:   factorisation; the earlier "PT-Scotch 1.22" was plain MUMPS. Fixed and tested.)
-#: - SuperLU_DIST: 21.7 -> 16.7 s (1.30, session 2).
-#: - PETSc's own orderings handed to MUMPS (session 6, 25 600 cells, serial): with LDLᵀ
-#:   -pc_factor_mat_ordering_type nd/qmd is ignored (MUMPS still reports PORD, ICNTL(7) = 4);
-#:   with LU, nd reaches MUMPS as a given ordering (ICNTL(7) = 1) and the factorisation takes
-#:   67 s against 0.9 s with PORD (1 GB against 89 MB). -mat_mumps_icntl_7 1 itself is refused
-#:   (PETSc error 63). In parallel PETSc hands MUMPS distributed input, where a given ordering
-#:   is not used at all. PORD stays.
-#: - BDDC (CG + PCBDDC, a domain decomposition with a coarse space, session 6): needs the
-#:   Jacobian as a MATIS; dolfinx 0.5.2's assemble_matrix into create_matrix(a, "is") segfaults
-#:   on 2 ranks (40×40 Q1, with its Dirichlet rows; not tried without). Not pursued further.
-#: - A lagged LU (factorised once per solve) as GMRES preconditioner: 561 GMRES iterations for
-#:   the 4 Newton steps, 137 s: the tangent changes too much between Newton iterations.
-#: - CG + GAMG does not converge in 2000 iterations (DIVERGED_LINEAR_SOLVE, 117 s); GMRES +
-#:   BoomerAMG converges but takes 287 s: stiff yarns (Ẽ ~ 1e5 N) against a 10 N shear rigidity
-#:   make the tangent too ill-conditioned for algebraic multigrid out of the box.
-#: The machine: two copies of an OpenBLAS dgemm (or of a memory stream) run at once are each
-#: 1.2–1.5x slower than one alone, and runs scatter by ±20 % with the VM's load.
-#: - The ceiling (--ceiling, session 4): each of 2 ranks solves its own serial copy at the same
-#:   time, so 2 x (1-rank time) / (their time) bounds what 2 ranks can give on this machine.
-#:   Whole process, medians of 3 alternating pairs, LU: one copy alone 18.3 s, two at once 22.1 s
-#:   -> ceiling 1.67; the real 2-rank run 12.7 s against 17.0 s serial -> 1.35 (81 % of the
-#:   ceiling). Solve phase alone: ceiling 1.68 (LU) and 1.71 (LDLᵀ), against 1.19–1.48 reached.
-#:   At 230 400 cells (--n 480, 5 Newton steps): serial solve 58.4 s, 2 concurrent copies 73.1 s
-#:   (ceiling 1.60), 2 ranks 40.0–42.0 s (1.39–1.46). So 1.6 is at or above what this VM gives
-#:   two independent copies of the same work, and MUMPS's parallel factorisation loses a further
-#:   10–20 % to its shared top of the elimination tree.
-#: - Tried in session 4, no gain: ICNTL(13) = 1 (root front on one process, no ScaLAPACK):
-#:   2-rank whole process 1.00x the default (3 pairs); block low-rank factorisation
-#:   (mumps-blr, ICNTL(35) = 1, CNTL(7) = 1e-12; one run each in a noisy hour): serial solve
-#:   14.6 s, 2 ranks 13.8 s (speed-up 1.06; LU in the same hour 19.1 -> 14.9 s); GMRES + overlapping Schwarz with a MUMPS LU per rank
-#:   (gmres-asm): the subdomain factorisations take 1.9 s in all (against 16.3 s for the whole
-#:   LU), but GMRES does not converge in 1000 iterations — the trellis mechanism's near-zero
-#:   modes are global and need a coarse space.
+#: linear solvers of the Newton steps (PETSc options). Measured at 102 400 cells on a 2-core VM
+#: ("phases" from PETSc's log events; solve = the Newton solve alone; docs/performance.md):
+#: - "mumps" = LU: 17.6 s on 1 rank (factorisation 15.7 s), 11.2 s on 2 ranks (1.58); whole
+#:   process 16.3 -> 14.4 s (medians of 3 pairs, 1.13).
+#: - "mumps-ldlt" (SNESProblem(symmetric=True), the cases' default for the symmetric tangent of
+#:   the total form, with MUMPS's null-pivot detection ICNTL(24) = 1: without it one dry start
+#:   from the exactly singular tangent failed on PETSc 3.22 with 2 ranks): solve 10.5–10.9 s on
+#:   1 rank (Cholesky factorisations 9.4 s of it), 6.6–7.2 s on 2 ranks (1.47–1.60); whole
+#:   process 12.0 -> 8.2 s (1.45); 1.6x faster than LU on 1 rank. The simple-shear scene at
+#:   102 400 cells: 468.9 s serially, 322.9 s on 2 ranks (1.45; LU 613.6 / 432.8 s, 1.42).
+#: - Work per rank (MUMPS RINFO(3), LU, 40 000 cells): 1.38e9 and 1.39e9 flops on the 2 ranks
+#:   against 3.19e9 on 1: balanced; MUMPS's own timers (--icntl 4=2) give 0.65 of the serial
+#:   rate per rank = 0.83 (two concurrent copies contend for memory) x 0.78 (MUMPS's parallel
+#:   overhead at the shared top of the elimination tree).
+#: - OpenBLAS instead of Debian's reference BLAS (libopenblas0-serial): LDLᵀ solve 4.9–5.1 s on
+#:   1 rank, 3.2–3.3 s on 2 (1.47–1.58); LU 6.7 s on 1 rank.
+#: - METIS or SCOTCH ordering (mumps-metis, mumps-scotch): Debian 12's MUMPS has neither and
+#:   falls back to PORD; parallel analysis (ICNTL(28) = 2) fails with "Error in external library"
+#:   in Debian 12's MUMPS; PETSc's own orderings are ignored with LDLᵀ and 70x slower with LU.
+#: - SuperLU_DIST: 21.7 -> 16.7 s (1.30).
+#: - Not usable here: BDDC (dolfinx 0.5.2's MATIS assembly segfaults on 2 ranks); a lagged LU as
+#:   GMRES preconditioner (561 iterations, 137 s); CG + GAMG (no convergence in 2000
+#:   iterations) and GMRES + BoomerAMG (287 s): Ẽ ~ 1e5 N yarns against a 10 N shear rigidity;
+#:   GMRES + overlapping Schwarz (no convergence: the trellis's near-zero modes are global);
+#:   ICNTL(13) = 1 (1.00x) and block low-rank (mumps-blr: 2-rank speed-up 1.06).
+#: - The ceiling (--ceiling): each of 2 ranks solves its own serial copy at the same time, so
+#:   2 x (1-rank time) / (their time) bounds what 2 ranks can give on this machine: 1.67 (LU,
+#:   whole process), against 1.35 reached; solve phase 1.68–1.71 against 1.19–1.48; at 230 400
+#:   cells 1.60 against 1.39–1.46.
 #: Energies agree between rank counts to 13 digits in every run.
-SOLVERS = {"mumps": {},                  # LU (the scenes before session 5)
-           "mumps-ldlt": {},             # LDLᵀ (SNESProblem(symmetric=True)), as the scenes
+SOLVERS = {"mumps": {},                  # LU
+           "mumps-ldlt": {},             # LDLᵀ (SNESProblem(symmetric=True)), as the cases
            "mumps-blr": {"mat_mumps_icntl_35": 1, "mat_mumps_cntl_7": 1e-12},
            "mumps-verbose": {"mat_mumps_icntl_4": 2},
            "mumps-metis": {"mat_mumps_icntl_7": 5},

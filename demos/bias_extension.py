@@ -24,10 +24,10 @@ import ufl
 import dolfinx
 from mpi4py import MPI
 
-from fabric_dolfinx import compat, meshing, params, post
+from fabric_dolfinx import compat, meshes, params, post
 from fabric_dolfinx.material import FabricMaterial
-from fabric_dolfinx.scenes.common import ReactionForce, facet_dofs, fix_component
-from fabric_dolfinx.scenes.bias_extension import kinematic_angle_deg, kinematic_limit
+from fabric_dolfinx.bcs import ReactionForce, facet_dofs, fix_component
+from fabric_dolfinx.cases.bias_extension.measures import kinematic_angle_deg, kinematic_limit
 from fabric_dolfinx.solvers import SNESProblem, solve_load_path
 
 ap = argparse.ArgumentParser()
@@ -44,7 +44,7 @@ final = 0.15 if args.quick else 0.25                        # elongation d/H
 # inextensible yarns leave it free to shear: no locking. (Axis-aligned bilinear quadrilaterals
 # with full integration, or unstructured linear triangles, lock: the centre angle comes out
 # about 12° too large at 15 %.)
-sm = meshing.bias_specimen(comm, width_m=W, length_m=H, mesh_kind="aligned",
+sm = meshes.bias_specimen(comm, width_m=W, length_m=H, mesh_kind="aligned",
                            h_m=0.0128 if args.quick else 0.0064)
 mesh, ft, tags = sm.mesh, sm.facet_tags, sm.tags
 V = compat.functionspace(mesh, "Lagrange", 1, (2,))

@@ -4,9 +4,9 @@
     /usr/bin/python3 demos/hemisphere_drape.py --quick --out /tmp/drape-quick       # seconds
     mpirun -n 2 /usr/bin/python3 demos/hemisphere_drape.py --out ...                # 2 ranks
 
-What happens (see fabric_dolfinx/scenes/hemisphere_drape.py for every choice):
+What happens (see fabric_dolfinx/cases/drape/ for every choice):
 1. The fishnet (pin-jointed net) drape of the whole 320 × 320 mm blank on the dome and base, from
-   the two yarns through the apex (fabric_dolfinx.kinematic; milliseconds).
+   the two yarns through the apex (fabric_dolfinx.fishnet; milliseconds).
 2. The quarter blank (25 × 25 squares, 1250 triangles, Table 2 fabric, the shell's bending
    0.404 N·m as in the paper's S3R shells) lies flat on the dome's apex, its outer part (beyond
    110 mm from the axis) clamped between the cavity mould's flat face and a force-controlled

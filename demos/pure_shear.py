@@ -28,8 +28,11 @@ from pathlib import Path
 from mpi4py import MPI
 
 from fabric_dolfinx import params, post
-from fabric_dolfinx.scenes import pure_shear
-from fabric_dolfinx.scenes.shear_common import ShearConfig, ShearRun, plot_all, trellis_load
+from fabric_dolfinx.cases.shear import pure
+from fabric_dolfinx.cases.shear.config import ShearConfig
+from fabric_dolfinx.cases.shear.measures import trellis_load
+from fabric_dolfinx.cases.shear.plots import plot_all
+from fabric_dolfinx.cases.shear.run import ShearRun
 
 parser = argparse.ArgumentParser(description=__doc__)
 parser.add_argument("--quick", action="store_true", help="short load path (CI)")
@@ -57,9 +60,9 @@ for theta in (80.0, 70.0, 60.0):
 # ## The non-orthogonal law, force-controlled
 
 angle = 70.0 if args.quick else 60.0
-cfg = ShearConfig(angle_deg=angle, checkpoints_deg=(80.0,) if args.quick else (80.0, 70.0),
+cfg = ShearConfig(n=10, angle_deg=angle, checkpoints_deg=(80.0,) if args.quick else (80.0, 70.0),
                   steps=5 if args.quick else 10)
-fab_run = ShearRun(pure_shear.GEOMETRY, cfg, comm, out=args.out, log=log)
+fab_run = ShearRun(pure.GEOMETRY, cfg, comm, out=args.out, log=log)
 fab_run.solve()
 last = fab_run.steps[-1]
 th = last["centre_yarn_angle_deg"]
@@ -76,7 +79,7 @@ log(f"max |yarn strain|: warp {last['max_abs_strain']['warp']:.2e}, weft "
 # Imposed: Δ = ∫ t̂·u ds / (2L), the displacement work-conjugate to the traction pattern (for the
 # trellis Δ = L·sin φ); the traction magnitude is the unknown of a bordered Newton step.
 
-ortho = ShearRun(pure_shear.GEOMETRY,
+ortho = ShearRun(pure.GEOMETRY,
                  cfg.replace(law="orthotropic", control="displacement", checkpoints_deg=(),
                              displacement_m=last["conjugate_displacement_m"]),
                  comm, out=args.out, log=log)
@@ -86,8 +89,8 @@ log("orthotropic edge length changes: " + ", ".join(
 
 # ## Figures: Fig. 9b/10b (directions as arrows), Fig. 11 (yarn strains), shapes
 
-files = plot_all(pure_shear.GEOMETRY, [fab_run, ortho], args.out) if comm.rank == 0 else []
+files = plot_all(pure.GEOMETRY, [fab_run, ortho], args.out) if comm.rank == 0 else []
 post.write_json(args.out / "results.json",
-                {"scene": pure_shear.NAME, "runs": [fab_run.summary(), ortho.summary()],
+                {"scene": pure.NAME, "runs": [fab_run.summary(), ortho.summary()],
                  "files": files, **post.metadata(comm)}, comm)
 log(f"wrote {args.out}/results.json and {', '.join(files)}")

@@ -28,8 +28,11 @@ from pathlib import Path
 from mpi4py import MPI
 
 from fabric_dolfinx import params, post
-from fabric_dolfinx.scenes import simple_shear
-from fabric_dolfinx.scenes.shear_common import ShearConfig, ShearRun, plot_all, trellis_load
+from fabric_dolfinx.cases.shear import simple
+from fabric_dolfinx.cases.shear.config import ShearConfig
+from fabric_dolfinx.cases.shear.measures import trellis_load
+from fabric_dolfinx.cases.shear.plots import plot_all
+from fabric_dolfinx.cases.shear.run import ShearRun
 
 parser = argparse.ArgumentParser(description=__doc__)
 parser.add_argument("--quick", action="store_true", help="short load path (CI)")
@@ -66,9 +69,9 @@ for theta in (80.0, 70.0, 60.0):
 # end at the closed-form loads of 80° and 70°.
 
 angle = 70.0 if args.quick else 60.0
-cfg = ShearConfig(angle_deg=angle, checkpoints_deg=(80.0,) if args.quick else (80.0, 70.0),
+cfg = ShearConfig(n=10, angle_deg=angle, checkpoints_deg=(80.0,) if args.quick else (80.0, 70.0),
                   steps=5 if args.quick else 10)
-fab_run = ShearRun(simple_shear.GEOMETRY, cfg, comm, out=args.out, log=log)
+fab_run = ShearRun(simple.GEOMETRY, cfg, comm, out=args.out, log=log)
 fab_run.solve()
 for s in fab_run.steps:
     if s["step"] and abs(s["trellis_angle_deg"] - round(s["trellis_angle_deg"])) < 1e-9 \
@@ -89,9 +92,9 @@ log(f"max |yarn strain|: warp {last['max_abs_strain']['warp']:.2e}, "
 # cannot converge: its shear stiffness c·G ≈ 12 N/m carries the load only far beyond the
 # sheet's size. So we impose the displacement instead: the same traction pattern with its
 # magnitude as an unknown, such that the mean lift Δ of the right edge equals the fabric's
-# (a bordered Newton step inside SNES, see shear_common).
+# (a bordered Newton step inside SNES, see fabric_dolfinx/cases/shear/run.py).
 
-ortho = ShearRun(simple_shear.GEOMETRY,
+ortho = ShearRun(simple.GEOMETRY,
                  cfg.replace(law="orthotropic", control="displacement", checkpoints_deg=(),
                              displacement_m=last["conjugate_displacement_m"]),
                  comm, out=args.out, log=log)
@@ -107,8 +110,8 @@ log(f"orthotropic: left edge {100 * left:+.2f} % (fabric: "
 # `simple_shear_directions.png`: the yarn directions / orthotropic axes as arrows;
 # `simple_shear_strains.png`: the strains along both yarn families (one colour scale).
 
-files = plot_all(simple_shear.GEOMETRY, [fab_run, ortho], args.out) if comm.rank == 0 else []
+files = plot_all(simple.GEOMETRY, [fab_run, ortho], args.out) if comm.rank == 0 else []
 post.write_json(args.out / "results.json",
-                {"scene": simple_shear.NAME, "runs": [fab_run.summary(), ortho.summary()],
+                {"scene": simple.NAME, "runs": [fab_run.summary(), ortho.summary()],
                  "files": files, **post.metadata(comm)}, comm)
 log(f"wrote {args.out}/results.json and {', '.join(files)}")

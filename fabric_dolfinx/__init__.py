@@ -1,8 +1,14 @@
 """fabric_dolfinx — the non-orthogonal woven-fabric law of Yu et al. (2002) for dolfinx.
 
-Modules: params (validated data, presets), law (pure UFL), quadrature (quadrature state),
-material (FabricMaterial, OrthotropicMaterial), material_point (single-point driver),
-solvers (SNES load stepping), meshing (gmsh specimens), post (output), scenes (CLI scenes).
+The library, bottom up (a module imports only those above it in this list, compat aside):
+checks (input checks), params (validated parameter sets, the paper's presets), law (pure UFL),
+quadrature (quadrature state), energies (facet energies: bending options), material
+(FabricMaterial, OrthotropicMaterial), material_point (single-point driver), tools (rigid
+tools, contact), fishnet (pin-jointed drape), solvers (SNES load stepping, explicit dynamics;
+no fabric), bcs (boundary conditions), post (projections, gathering, output), meshes (gmsh
+specimens), options (case configs that validate themselves and make the command line);
+cases (one package per simulation), study (speed/accuracy sweeps), cli. compat holds every
+dolfinx 0.5/0.9 difference.
 """
 import os
 

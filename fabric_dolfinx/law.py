@@ -1,6 +1,6 @@
 """The non-orthogonal law of Yu et al. (2002) as pure UFL functions of F and the yarn vectors.
 
-No dolfinx objects here. Conventions (MODEL.md):
+No dolfinx objects here. Conventions (the paper's Section 2; Eq. 25 for the stress):
 
 - ã = F·ã0 (warp, α), b̃ = F·b̃0 (weft, γ); A = |ã × b̃| the cell area, J = A/A0.
 - Three yarn families i ∈ {α, γ, ⊥}: lengths ℓ_α = |ã|, ℓ_γ = |b̃|, ℓ_⊥ = A/|ã| (the spacing of
@@ -16,6 +16,7 @@ import math
 
 import ufl
 
+from . import checks
 from .params import FabricParams, JammingLaw, UserShearYarn, OrthotropicParams
 
 
@@ -152,10 +153,34 @@ def shear_yarn_potential(eps, shear_yarn):
     return float(shear_yarn) * _psi(eps)
 
 
-def yarn_forces(kin: Kinematics, p: FabricParams):
-    """Total form: (T_α, T_γ, T_⊥) [N] at the current strains."""
+#: yarn compression options: "full" (the law as published), "none", "softened" (a factor s)
+COMPRESSION = ("full", "none", "softened")
+
+
+def _compression_factor(compression, softening) -> float:
+    """The factor s of warp and weft forces under compression (ε < 0): 1, 0 or ``softening``."""
+    checks.choice("compression", compression, COMPRESSION)
+    if compression == "full":
+        return 1.0
+    if compression == "none":
+        return 0.0
+    return checks.number("softening", softening, 0.0, 1.0)
+
+
+def yarn_forces(kin: Kinematics, p: FabricParams, compression: str = "full",
+                softening: float = 0.0):
+    """Total form: (T_α, T_γ, T_⊥) [N] at the current strains.
+
+    compression (an option; the paper's law is "full"): warp and weft carry compression fully,
+    not at all ("none") or softened by the factor ``softening`` s in [0, 1]: T_i = Ẽ_i·ε_i for
+    ε_i ≥ 0, s·Ẽ_i·ε_i below."""
     ea, eg, ep = kin.eps
-    return (p.warp_rigidity_N * ea, p.weft_rigidity_N * eg, shear_yarn_force(ep, p.shear_yarn))
+    T = [p.warp_rigidity_N * ea, p.weft_rigidity_N * eg, shear_yarn_force(ep, p.shear_yarn)]
+    s = _compression_factor(compression, softening)
+    if compression != "full":
+        for i in (0, 1):
+            T[i] = ufl.conditional(ufl.ge(kin.eps[i], 0.0), T[i], s * T[i])
+    return tuple(T)
 
 
 def yarn_rigidities(eps, p: FabricParams):
@@ -177,12 +202,21 @@ def yarn_cauchy(kin: Kinematics, T, thickness_m):
     return s / (thickness_m * kin.A)
 
 
-def yarn_energy(kin: Kinematics, p: FabricParams):
-    """Stored energy of the yarns per reference area [J/m²] (constant Ẽa, Ẽg; Φ_⊥ of Ẽb)."""
+def yarn_energy(kin: Kinematics, p: FabricParams, compression: str = "full",
+                softening: float = 0.0):
+    """Stored energy of the yarns per reference area [J/m²] (constant Ẽa, Ẽg; Φ_⊥ of Ẽb),
+    matching :func:`yarn_forces` with the same compression option."""
     ea, eg, ep = kin.eps
     l0 = kin.lengths0
-    return (l0[0] * p.warp_rigidity_N * _psi(ea) + l0[1] * p.weft_rigidity_N * _psi(eg)
-            + l0[2] * shear_yarn_potential(ep, p.shear_yarn)) / kin.A0
+    if compression == "full":
+        return (l0[0] * p.warp_rigidity_N * _psi(ea) + l0[1] * p.weft_rigidity_N * _psi(eg)
+                + l0[2] * shear_yarn_potential(ep, p.shear_yarn)) / kin.A0
+    s = _compression_factor(compression, softening)
+    out = l0[2] * shear_yarn_potential(ep, p.shear_yarn)
+    for i, E in ((0, p.warp_rigidity_N), (1, p.weft_rigidity_N)):
+        psi = _psi(kin.eps[i])
+        out = out + l0[i] * E * ufl.conditional(ufl.ge(kin.eps[i], 0.0), psi, s * psi)
+    return out / kin.A0
 
 
 def regularisation_energy(kin: Kinematics, p: FabricParams):
@@ -245,10 +279,10 @@ def total_piola(F, a0, b0, p: FabricParams, normal0=None):
     return P
 
 
-def total_energy(F, a0, b0, p: FabricParams, normal0=None):
+def total_energy(F, a0, b0, p: FabricParams, normal0=None, compression="full", softening=0.0):
     """Total stored energy per reference area [J/m²] (constant or sharp-jamming Ẽb)."""
     kin = Kinematics(F, a0, b0)
-    W = yarn_energy(kin, p)
+    W = yarn_energy(kin, p, compression, softening)
     if p.shear_regularisation_N_per_m > 0.0:
         W = W + regularisation_energy(kin, p)
     if p.resin_modulus_Pa > 0.0:
@@ -275,8 +309,7 @@ def strain_increments(kin: Kinematics, a_c, b_c, increment: str = "log"):
     lp_c = cross_norm(a_c, b_c) / la_c
     if increment == "log":
         return (ufl.ln(kin.la / la_c), ufl.ln(kin.lb / lb_c), ufl.ln(kin.lp / lp_c))
-    if increment != "linear":
-        raise ValueError(f"increment must be one of {INCREMENTS}, got {increment!r}")
+    checks.choice("increment", increment, INCREMENTS)
     k_c = ufl.dot(a_c, b_c) / (la_c * la_c)
     n_c = (b_c - k_c * a_c) / lp_c
     dF_n = (kin.b - k_c * kin.a) / lp_c             # ΔF·n̂_c

@@ -19,7 +19,7 @@ import ufl
 import dolfinx
 from mpi4py import MPI
 
-from . import compat, law, yarn_bending
+from . import checks, compat, energies, law
 from .params import FabricParams, OrthotropicParams, check_yarn_vectors
 from .quadrature import QuadratureMap
 
@@ -99,16 +99,26 @@ class _StateMaterial:
 
     def internal_work(self, v):
         """∫ P : ∇v dA over the reference mesh [N·m] (per unit virtual displacement), plus the
-        variation of the yarn-bending energy if the material has one."""
+        variation of each facet energy the material has (bending options)."""
         W = ufl.inner(self.piola, ufl.grad(v)) * self.dx
-        if self.bending is not None:
-            W = W + ufl.derivative(self.bending, self.u, v)
+        for E in self.facet_energies:
+            W = W + ufl.derivative(E, self.u, v)
         return W
 
     #: the consistent tangent of internal_work is symmetric (the stress derives from a potential)
     tangent_is_symmetric = False
-    #: energy form [J] of terms outside the quadrature state (yarn bending), or None
-    bending = None
+    #: energy forms [J] of the terms outside the quadrature state (fabric_dolfinx.energies)
+    facet_energies = ()
+
+    @property
+    def bending(self):
+        """The facet energies summed, a UFL form [J]; None without bending options."""
+        if not self.facet_energies:
+            return None
+        E = self.facet_energies[0]
+        for Ef in self.facet_energies[1:]:
+            E = E + Ef
+        return E
 
     def tangent(self, residual, du=None):
         """Consistent tangent of a residual form by ufl.derivative."""
@@ -128,29 +138,46 @@ class FabricMaterial(_StateMaterial):
         yarn family; ``increment`` "log" exact or "linear" first order), "single-frame" (the
         stored stress in one frame attached to ã, as a plain VUMAT port would).
     quadrature_degree : default 2×2 Gauss on Q1, 1 point on P1.
-    yarn_bending_Nm : in-plane yarn bending rigidity B [N·m] >= 0, an option the paper's law
-        does not have (0, the default: none); ``self.bending`` is then its energy form [J] and
-        internal_work includes its variation (see yarn_bending).
+    Options the paper's law does not have (fabric_dolfinx.energies; 0 / "full": none):
+    yarn_bending_Nm : in-plane yarn bending rigidity B [N·m] >= 0; yarn_bending_form "kink" (a
+        plane or flat sheet) or "geodesic" (a curved surface: the kink in the tangent plane only).
+    bending_Nm : the sheet's out-of-plane (hinge) bending rigidity [N·m] >= 0, surfaces only;
+        bending_symmetry : (ds of a symmetry edge, unit normal of its plane) pairs.
+    compression : "full" (the law), "none" or "softened" (warp and weft compression times
+        ``softening`` in [0, 1]); the total form only.
+    The facet energies' forms [J] are ``self.facet_energies``; internal_work includes their
+    variations.
     """
 
     def __init__(self, mesh, params: FabricParams, u, warp0=None, weft0=None, form="total",
-                 increment="log", quadrature_degree=None, yarn_bending_Nm=0.0):
+                 increment="log", quadrature_degree=None, yarn_bending_Nm=0.0,
+                 yarn_bending_form="kink", bending_Nm=0.0, bending_symmetry=(),
+                 compression="full", softening=0.0):
         if not isinstance(params, FabricParams):
             raise ValueError(f"params must be a FabricParams, got {type(params).__name__}")
-        if form not in FORMS:
-            raise ValueError(f"form must be one of {FORMS}, got {form!r}")
-        if increment not in law.INCREMENTS:
-            raise ValueError(f"increment must be one of {law.INCREMENTS}, got {increment!r}")
-        self.yarn_bending_Nm = yarn_bending.check_rigidity(yarn_bending_Nm)
-        if self.yarn_bending_Nm > 0.0:
-            yarn_bending.check_ghosting(mesh)
+        checks.choice("form", form, FORMS)
+        checks.choice("increment", increment, law.INCREMENTS)
+        checks.choice("compression", compression, law.COMPRESSION)
+        softening = checks.number("softening", softening, 0.0, 1.0)
+        if compression != "full" and form != "total":
+            raise ValueError(f"compression={compression!r} is for form='total' (the stored yarn "
+                             f"forces follow the published law); got form={form!r}")
+        checks.choice("yarn_bending_form", yarn_bending_form, energies.YARN_BENDING_FORMS)
+        self.yarn_bending_Nm = energies.check_rigidity(yarn_bending_Nm)
+        self.bending_Nm = energies.check_rigidity(bending_Nm, "bending_Nm")
         gdim, tdim = mesh.geometry.dim, mesh.topology.dim
         if tdim != 2 or gdim not in (2, 3):
             raise ValueError(f"mesh must be 2D (gdim 2) or a surface in 3D (tdim 2, gdim 3), got tdim={tdim}, gdim={gdim}")
         if tuple(u.ufl_shape) != (gdim,):
             raise ValueError(f"u must be a vector Function with {gdim} components, got shape {u.ufl_shape}")
+        if gdim == 2 and (self.bending_Nm > 0.0 or yarn_bending_form == "geodesic"):
+            raise ValueError("bending_Nm > 0 and yarn_bending_form='geodesic' are for surface "
+                             "meshes (gdim 3); a plane sheet has no out-of-plane bending")
+        if self.yarn_bending_Nm > 0.0 or self.bending_Nm > 0.0:
+            energies.check_ghosting(mesh)
         super().__init__(mesh, u, quadrature_degree)
         self.params, self.form, self.increment = params, form, increment
+        self.compression, self.softening = compression, softening
         self.surface = gdim == 3
         self._pending = []
         q = self.qmap
@@ -158,11 +185,11 @@ class FabricMaterial(_StateMaterial):
         self.weft0 = q.function((gdim,), "weft0")
         a_in = self._pad(params.warp0_m if warp0 is None else warp0, gdim)
         b_in = self._pad(params.weft0_m if weft0 is None else weft0, gdim)
-        if self.yarn_bending_Nm > 0.0 and not (isinstance(a_in, np.ndarray)
-                                               and isinstance(b_in, np.ndarray)):
-            raise ValueError("yarn_bending_Nm > 0 needs uniform initial yarn vectors (warp0, "
-                             "weft0 as constants): the facet integral cannot read quadrature "
-                             "data; leave yarn_bending_Nm = 0 with yarn-vector fields")
+        if (self.yarn_bending_Nm > 0.0 or self.bending_Nm > 0.0) and not (
+                isinstance(a_in, np.ndarray) and isinstance(b_in, np.ndarray)):
+            raise ValueError("yarn_bending_Nm > 0 or bending_Nm > 0 needs uniform initial yarn "
+                             "vectors (warp0, weft0 as constants): the facet integral cannot "
+                             "read quadrature data; leave them 0 with yarn-vector fields")
         q.set_from(self.warp0, a_in)
         q.set_from(self.weft0, b_in)
         self.normal0 = ufl.CellNormal(mesh) if self.surface else None
@@ -186,7 +213,7 @@ class FabricMaterial(_StateMaterial):
             extra = extra + law.resin_piola(F, params, a0, b0, self.normal0)
 
         if form == "total":
-            self.forces = law.yarn_forces(kin, params)
+            self.forces = law.yarn_forces(kin, params, compression, softening)
             yarn_P = law.yarn_piola(kin, self.forces)
             yarn_sigma = law.yarn_cauchy(kin, self.forces, c)
         else:
@@ -210,8 +237,8 @@ class FabricMaterial(_StateMaterial):
                 yarn_P = law.frame_piola(kin, s, c)
                 self.forces = None
         self.piola = yarn_P + extra
-        if self.yarn_bending_Nm > 0.0:
-            self.bending = yarn_bending.energy(u, (a0, b0), self.yarn_bending_Nm)
+        self.facet_energies = self._facet_energies(u, a0, b0, a_in, b_in, yarn_bending_form,
+                                                   bending_symmetry)
         self.cauchy = law.cauchy_from_piola(self.piola, F, kin, c)
         self.yarn_cauchy = yarn_sigma
         self._compile_updates()
@@ -224,6 +251,55 @@ class FabricMaterial(_StateMaterial):
         consistent tangent is symmetric (SNESProblem may then use LDLᵀ). The incremental forms
         carry a stored stress: not a potential, not symmetric."""
         return self.form == "total"
+
+    def _facet_energies(self, u, a0, b0, a_in, b_in, yarn_bending_form, symmetry):
+        """The bending options' energy forms, in the order hinge, in-plane yarn bending."""
+        out = []
+        if self.bending_Nm > 0.0 or yarn_bending_form == "geodesic":
+            t1, t2 = (tuple(float(x) for x in v / np.linalg.norm(v)) for v in (a_in, b_in)) \
+                if isinstance(a_in, np.ndarray) else (None, None)
+        if self.bending_Nm > 0.0:
+            out.append(energies.hinge_bending_energy(u, self.bending_Nm, t1, t2, symmetry))
+        if self.yarn_bending_Nm > 0.0:
+            if yarn_bending_form == "geodesic":
+                out.append(energies.surface_yarn_bending_energy(u, self.yarn_bending_Nm, t1, t2))
+            else:
+                out.append(energies.yarn_bending_energy(u, (a0, b0), self.yarn_bending_Nm))
+        return tuple(out)
+
+    @property
+    def facet_bending_Nm(self) -> float:
+        """The facet energies' rigidities summed [N·m] (for a stable-step bound; 0 without)."""
+        return self.bending_Nm + self.yarn_bending_Nm
+
+    def energy_form(self):
+        """Stored energy [J]: the yarns' (total form, constant or sharp Ẽb) over the mesh plus
+        the facet energies."""
+        E = self.energy_density() * self.dx
+        for Ef in self.facet_energies:
+            E = E + Ef
+        return E
+
+    def membrane_stiffness(self):
+        """Callable -> (n_owned_cells,) current membrane stiffness [N/m] for an explicit stable
+        step, on P1 (one quadrature point per cell): max over the yarn families of
+        (ℓ_i0/A0)·(Ẽ_i + |T_i|), with the material's own yarn forces T_i."""
+        kin, p = self.kin, self.params
+        T = self.forces if self.forces is not None else law.yarn_forces(kin, p)
+        E = law.yarn_rigidities(kin.eps, p)
+        l0 = kin.lengths0
+        k = [(l0[i] / kin.A0) * (E[i] + abs(T[i])) for i in range(3)]
+        expr = ufl.max_value(ufl.max_value(k[0], k[1]), k[2])
+        q = self.qmap
+        if q.num_points != 1:
+            raise ValueError("membrane_stiffness expects one quadrature point per cell (P1 triangles)")
+        compiled = q.compile(expr)
+        f = q.function((), "membrane_stiffness")
+
+        def evaluate():
+            q.evaluate(compiled, f)
+            return q.values(f)
+        return evaluate
 
     @staticmethod
     def _pad(value, gdim):
@@ -294,7 +370,8 @@ class FabricMaterial(_StateMaterial):
 
     def energy_density(self):
         """Stored energy per reference area [J/m²] (total form; constant or sharp Ẽb)."""
-        return law.total_energy(self.F, self._a0, self._b0, self.params, self.normal0)
+        return law.total_energy(self.F, self._a0, self._b0, self.params, self.normal0,
+                                self.compression, self.softening)
 
 
 class OrthotropicMaterial(_StateMaterial):

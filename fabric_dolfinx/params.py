@@ -11,18 +11,12 @@ from typing import Callable, Optional, Sequence, Union
 
 import numpy as np
 
+from . import checks
+
 
 def check_positive(name: str, value, allow_zero: bool = False) -> float:
-    """Finite number > 0 (or >= 0); ValueError naming ``name`` otherwise."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    ok = math.isfinite(v) and (v >= 0.0 if allow_zero else v > 0.0)
-    if not ok:
-        rng = "[0, inf)" if allow_zero else "(0, inf)"
-        raise ValueError(f"{name} must be finite and in {rng}, got {value!r}")
-    return v
+    """Finite number > 0 (or >= 0); ValueError naming ``name`` otherwise (checks.positive)."""
+    return checks.positive(name, value, allow_zero)
 
 
 def check_yarn_vectors(warp, weft, name_warp="warp0_m", name_weft="weft0_m", tol=1e-8):
@@ -67,13 +61,10 @@ class JammingLaw:
     def __post_init__(self):
         check_positive("JammingLaw.before_N", self.before_N)
         check_positive("JammingLaw.after_N", self.after_N)
-        th = float(self.jamming_angle_deg)
-        if not (math.isfinite(th) and 0.0 < th < 90.0):
-            raise ValueError(f"JammingLaw.jamming_angle_deg must be in (0, 90) deg, got {self.jamming_angle_deg!r}")
-        check_positive("JammingLaw.transition_deg", self.transition_deg, allow_zero=True)
-        if self.transition_deg >= th:
-            raise ValueError(f"JammingLaw.transition_deg must be in [0, jamming_angle_deg={th}) deg, "
-                             f"got {self.transition_deg!r}")
+        th = checks.number("JammingLaw.jamming_angle_deg", self.jamming_angle_deg, 0.0, 90.0,
+                           lo_open=True, hi_open=True, unit="deg")
+        checks.number("JammingLaw.transition_deg", self.transition_deg, 0.0, th, hi_open=True,
+                      unit="deg")
 
     @property
     def jamming_strain(self) -> float:
@@ -149,8 +140,7 @@ class FabricParams:
             check_positive("shear_yarn (Ẽb) [N]", self.shear_yarn)
         check_positive("thickness_m (c)", self.thickness_m)
         check_positive("resin_modulus_Pa (E_M)", self.resin_modulus_Pa, allow_zero=True)
-        if self.resin_form not in RESIN_FORMS:
-            raise ValueError(f"resin_form must be one of {RESIN_FORMS}, got {self.resin_form!r}")
+        checks.choice("resin_form", self.resin_form, RESIN_FORMS)
         check_positive("shear_regularisation_N_per_m", self.shear_regularisation_N_per_m, allow_zero=True)
         check_positive("areal_density_kg_per_m2", self.areal_density_kg_per_m2, allow_zero=True)
         a, b = check_yarn_vectors(self.warp0_m, self.weft0_m)
@@ -172,6 +162,27 @@ class FabricParams:
         if isinstance(s, UserShearYarn):
             return s.rigidity_N
         return float(s)
+
+    @property
+    def shell_bending_rigidities_Nm(self) -> tuple:
+        """Bending rigidities [N·m] about the warp and the weft of a shell made of this material.
+
+        Along a yarn Eq. 25's leading term is σ = Ẽa·ε/(s·c) (s the spacing of the other family,
+        c the thickness), so a curvature κ, ε = κ·z through the thickness, gives the moment
+        ∫ σ·z dz = Ẽa·c²/(12·s)·κ per unit width: B_warp = Ẽa·c²/(12·|b̃0|),
+        B_weft = Ẽg·c²/(12·|ã0|). This is what a shell element with the law as its material
+        carries (the paper's S3R shells, through-thickness integration); a dry fabric is far
+        softer (``DRY_FABRIC_BENDING_NM``)."""
+        c = self.thickness_m
+        a = float(np.linalg.norm(self.warp0_m))
+        b = float(np.linalg.norm(self.weft0_m))
+        return (self.warp_rigidity_N * c ** 2 / (12.0 * b),
+                self.weft_rigidity_N * c ** 2 / (12.0 * a))
+
+    @property
+    def shell_bending_rigidity_Nm(self) -> float:
+        """The mean of :attr:`shell_bending_rigidities_Nm` [N·m] (one isotropic hinge rigidity)."""
+        return float(np.mean(self.shell_bending_rigidities_Nm))
 
     def as_dict(self) -> dict:
         """JSON-friendly summary (for results.json)."""
@@ -212,12 +223,10 @@ class OrthotropicParams:
         check_positive("E22_Pa", self.E22_Pa)
         check_positive("G12_Pa", self.G12_Pa)
         check_positive("thickness_m", self.thickness_m)
-        nu = float(self.nu12)
         lim = math.sqrt(self.E11_Pa / self.E22_Pa)
-        if not (math.isfinite(nu) and abs(nu) < lim):
-            raise ValueError(f"nu12 must be in (-{lim:.4g}, {lim:.4g}) (sqrt(E11/E22)), got {self.nu12!r}")
-        if not math.isfinite(float(self.axis_angle_deg)):
-            raise ValueError("axis_angle_deg must be finite")
+        checks.number("nu12 (|nu12| < sqrt(E11/E22))", self.nu12, -lim, lim, lo_open=True,
+                      hi_open=True)
+        checks.number("axis_angle_deg", self.axis_angle_deg, unit="deg")
 
     def stiffness(self) -> np.ndarray:
         """Plane-stress matrix Q [Pa]: (σ11, σ22, σ12) = Q·(ε11, ε22, 2ε12)."""
@@ -242,6 +251,17 @@ TABLE1_THICKNESS_M = 1.5e5 / (0.0064 * 19e9)
 #: Table 1 yarns' jamming angle from their own geometry: yarns touch when s·sin θ = w,
 #: θ_j = asin(5.33 mm / 6.40 mm) ≈ 56.4°.
 TABLE1_JAMMING_ANGLE_DEG = math.degrees(math.asin(5.33 / 6.40))
+
+
+#: Areal density of the Table 2 E-glass plain weave [kg/m²] (a 0.58 mm E-glass plain weave; the
+#: paper gives none, so Table 2's preset keeps 0 and a dynamic case takes this named choice)
+TABLE2_AREAL_DENSITY_KG_PER_M2 = 0.8
+
+#: A dry E-glass plain weave's bending rigidity per unit width [N·m] (0.2 N·mm), of the order of
+#: cantilever (Peirce) measurements on dry E-glass plain weaves of 0.5–0.8 kg/m² (1e-4–1e-3 N·m):
+#: the fibres slide past each other. A choice of ours; the shell's is derived
+#: (:attr:`FabricParams.shell_bending_rigidities_Nm`).
+DRY_FABRIC_BENDING_NM = 2.0e-4
 
 
 def table1_shear(**changes) -> FabricParams:

@@ -14,6 +14,7 @@ import numpy as np
 import ufl
 import dolfinx
 import dolfinx.fem.petsc
+import dolfinx.mesh
 from mpi4py import MPI
 from petsc4py import PETSc
 
@@ -56,6 +57,33 @@ class Projector:
         out.x.scatter_forward()
         b.destroy()
         return out
+
+
+def cell_vertices(u, num_cells=None):
+    """Reference and current vertex positions (n_owned_cells, k, gdim) [m] of the owned cells of
+    u's mesh, in polygon order (quadrilaterals reordered from dolfinx's tensor-product order),
+    from the vertex dofs of u's Lagrange space (P1 or higher: the first k dofs of a cell)."""
+    V = u.function_space
+    mesh = V.mesh
+    gdim = mesh.geometry.dim
+    nc = compat.num_owned_cells(mesh) if num_cells is None else num_cells
+    k = 4 if mesh.topology.cell_type == dolfinx.mesh.CellType.quadrilateral else 3
+    cells = compat.cell_dofs(V)[:nc, :k]
+    if k == 4:
+        cells = cells[:, [0, 1, 3, 2]]
+    X = V.tabulate_dof_coordinates()[:, :gdim]
+    U = u.x.array.reshape(-1, gdim)
+    ref = X[cells]
+    return ref, ref + U[cells]
+
+
+def gather_rows(comm, arrays, root: int = 0):
+    """Arrays with one row per owned item (cells, points) on each rank, concatenated on ``root``
+    in rank order (a tuple); None on the other ranks. Collective."""
+    parts = comm.gather(tuple(np.asarray(a) for a in arrays), root=root)
+    if comm.rank != root:
+        return None
+    return tuple(np.concatenate([p[i] for p in parts]) for i in range(len(arrays)))
 
 
 def write_json(path, data: dict, comm=MPI.COMM_WORLD):

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from mpi4py import MPI
 
-from .params import check_positive
+from .checks import positive as check_positive
 
 
 def _rows(a, idx):
@@ -472,12 +472,12 @@ class RigidTool:
         return fn, fric, float(0.5 * (k * gp * gp).sum())
 
 
-# ------------------------------------------------------------------------ the paper's moulds
-def dome_on_base(radius_m=0.097, base_radius_m=None):
-    """Lower mould: a hemisphere of ``radius_m`` on a flat base, top face z = 0.
+# --------------------------------------------------------------------------- analytic moulds
+def dome_on_base(radius_m, base_radius_m=None):
+    """A hemisphere of ``radius_m`` [m] about the origin on a flat base, top face z = 0.
 
-    base_radius_m None: the base is the half-space z ≤ 0 (cheapest; the paper's base reaches
-    260 mm, beyond the blank's 226 mm corner); a number: a 50 mm thick disc of that radius."""
+    base_radius_m None: the base is the half-space z ≤ 0 (cheapest, for a base wider than the
+    blank); a number [m]: a 50 mm thick disc of that radius."""
     R = check_positive("radius_m", radius_m)
     if base_radius_m is None:
         return Union(Sphere(R), HalfSpace((0.0, 0.0, 0.0), (0.0, 0.0, 1.0)))
@@ -487,10 +487,10 @@ def dome_on_base(radius_m=0.097, base_radius_m=None):
     return Union(Sphere(R), Cylinder(Rb, 0.05, centre=(0.0, 0.0, -0.025)))
 
 
-def cavity_block(radius_m=0.100, gap_m=0.003, rim_radius_m=0.0):
-    """Upper mould in its closed position: the half-space above its flat face z = ``gap_m`` minus
-    a hemispherical cavity of ``radius_m`` about the origin (the dome's centre); the rim where
-    the cavity meets the face is sharp, or rounded with a fillet of ``rim_radius_m`` > 0."""
+def cavity_block(radius_m, gap_m, rim_radius_m=0.0):
+    """A block in its closed position: the half-space above its flat face z = ``gap_m`` [m]
+    minus a hemispherical cavity of ``radius_m`` [m] about the origin; the rim where the cavity
+    meets the face is sharp, or rounded with a fillet of ``rim_radius_m`` [m] > 0."""
     Rc = check_positive("radius_m", radius_m)
     gap = check_positive("gap_m", gap_m, allow_zero=True)
     if gap >= Rc:

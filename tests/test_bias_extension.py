@@ -1,4 +1,5 @@
-"""Bias extension of the dry preform (issue 5): scene fabric_dolfinx/scenes/bias_extension.py.
+"""Bias extension of the dry preform (paper Section 3, case 3): the case package
+fabric_dolfinx/cases/bias_extension/.
 
 References, all computed here: the pin-jointed centre angle θ = 2·acos((D + d)/(√2·D)),
 D = H − W (a closed form); the jamming angle asin(5.33/6.40) of Table 1's geometry; the full
@@ -16,7 +17,7 @@ import pytest
 from mpi4py import MPI
 
 from fabric_dolfinx import cli, params
-from fabric_dolfinx.scenes import bias_extension as bx
+from fabric_dolfinx.cases import bias_extension as bx
 from fabric_dolfinx.solvers import SolverFailure
 
 W, H = 0.2032, 0.4064
@@ -54,16 +55,18 @@ def test_pin_jointed_reference():
 @pytest.mark.parametrize("kw, word", [
     ({"length_m": 0.1}, "length_m"), ({"elongation": 0.0}, "elongation"),
     ({"elongation": 0.6}, "elongation"), ({"mesh_kind": "hex"}, "mesh_kind"),
-    ({"quarter": "yes"}, "quarter"), ({"element_degree": 3}, "element_degree"),
+    ({"quarter": "yes"}, "quarter"), ({"degree": 3}, "degree"),
     ({"quadrature_degree": 0}, "quadrature_degree"), ({"form": "orthotropic"}, "form"),
-    ({"shear_reg_N_per_m": -1.0}, "shear_reg_N_per_m"), ({"after_N": 0.0}, "after_N"),
+    ({"shear_regularisation_N_per_m": -1.0}, "shear_regularisation_N_per_m"),
+    ({"after_N": 0.0}, "after_N"),
     ({"jamming_angle_deg": 95.0}, "jamming_angle_deg"), ({"stops": (0.2, 0.1)}, "stops"),
     ({"stops": (0.3,), "elongation": 0.25}, "stops"), ({"predictor": 3}, "predictor"),
     ({"h_m": float("nan")}, "h_m"), ({"centre_radius_m": 0.2}, "centre_radius_m"),
     ({"embed": "volume"}, "embed"), ({"mesh_angle_deg": 5.0}, "mesh_angle_deg"),
     ({"mesh_angle_deg": 30.0, "mesh_kind": "axis-quad"}, "mesh_angle_deg"),
     ({"linear_solver": "cholesky"}, "linear_solver"),
-    ({"transition_deg": -1.0}, "transition_deg"), ({"transition_deg": 60.0}, "transition_deg"),
+    ({"jamming_transition_deg": -1.0}, "jamming_transition_deg"),
+    ({"jamming_transition_deg": 60.0}, "jamming_transition_deg"),
 ])
 def test_bad_configuration(monkeypatch, kw, word):
     import gmsh
@@ -139,7 +142,7 @@ def test_smooth_jamming_switch_changes_the_answer_little(jamming):
     """aligned h = 12.8 mm, P1, 1 point, jamming law blended over 0.25° (tanh about θ_j, the
     remedy for fine meshes, which crawl past 18.8 % with the sharp switch: docs/bias_extension.md):
     at every stop the centre angle is within 0.01° of the sharp law's (measured: 5e-4°)."""
-    smooth = run(transition_deg=0.25)
+    smooth = run(jamming_transition_deg=0.25)
     for e in (0.05, 0.10, 0.12, 0.15, 0.20, 0.25):
         d = smooth.row_at(e)["centre_angle_deg"] - jamming.row_at(e)["centre_angle_deg"]
         assert abs(d) < 0.01, (e, d)
@@ -149,14 +152,14 @@ def test_smooth_jamming_switch_changes_the_answer_little(jamming):
 def test_cli_jamming_transition_flags():
     import argparse
     p = argparse.ArgumentParser()
-    bx.add_arguments(p)
-    cfg = bx.config_from_args(p.parse_args(["--jamming-transition-deg", "0.5"]))
+    bx.BiasConfig.add_arguments(p)
+    cfg = bx.BiasConfig.from_args(p.parse_args(["--jamming-transition-deg", "0.5"]))
     assert cfg.validate().fabric().shear_yarn.transition_deg == 0.5
-    sy0 = bx.config_from_args(p.parse_args([])).fabric().shear_yarn
+    sy0 = bx.BiasConfig.from_args(p.parse_args([])).fabric().shear_yarn
     assert sy0.transition_deg == 0.0                    # the sharp switch by default
 
 
-@pytest.mark.xfail(strict=True, reason="issue 5 acceptance 'at 25 % the centre angle stays "
+@pytest.mark.xfail(strict=True, reason="the requirement 'at 25 % the centre angle stays "
                    "above θ_j − 5°' is not met by the law as defined (Ẽb = 2e4 N after jamming, "
                    "switched on ε⊥): measured 45.7°, see docs/bias_extension.md")
 def test_jamming_centre_angle_at_25_percent_above_theta_j_minus_5(jamming):
@@ -248,8 +251,9 @@ def test_single_frame_form_stalls_with_a_clear_failure():
 
 def test_shear_regularisation_effect(jamming):
     """aligned h = 12.8 mm, jamming: G_reg = 0.1 N/m against the default 1 N/m moves the centre
-    angle by < 0.1° (issue 5); the effect is linear in G_reg, so this bounds G_reg's own."""
-    small = run(shear_reg_N_per_m=0.1)
+    angle by < 0.1° (the bound required of G_reg); the effect is linear in G_reg, so this
+    bounds G_reg's own."""
+    small = run(shear_regularisation_N_per_m=0.1)
     for s in bx.DEFAULT_STOPS:
         diff = abs(small.row_at(s)["centre_angle_deg"] - jamming.row_at(s)["centre_angle_deg"])
         assert diff / 0.9 < 0.1, s                   # effect of G_reg = 1 N/m ≈ diff / 0.9
@@ -291,7 +295,9 @@ def test_scene_cli_outputs(outdir):
     for f in ("centre_angle_force_strain.png", "yarn_angle_zones.png", "fields.xdmf",
               "fields.h5"):
         assert (out / f).stat().st_size > 0
-    assert cli.main(["run", "bias-extension", "--out", str(out), "--elongation", "0.7"]) == 2
+    # an elongation out of range: the invalid-value exit code (5), before any work
+    assert cli.main(["run", "bias-extension", "--out", str(out), "--elongation", "0.7"]) == \
+        cli.EXIT_INVALID_VALUE == 5
 
 
 # ------------------------------------------------------------------ slow: full-resolution
@@ -301,7 +307,7 @@ def test_mesh_independence_at_15_percent():
     h = 6.4 mm with 2×2 Gauss points (reduced for Q2) agree within 1°, without jamming and
     with it."""
     cfgs = [dict(h_m=0.0064), dict(h_m=0.0032),
-            dict(mesh_kind="axis-quad", element_degree=2, quadrature_degree=2, h_m=0.0064)]
+            dict(mesh_kind="axis-quad", degree=2, quadrature_degree=2, h_m=0.0064)]
     for jam in (False, True):
         th = [run(jamming=jam, elongation=0.15, stops=(0.12, 0.15), **c).row_at(0.15)[
             "centre_angle_deg"] for c in cfgs]
@@ -323,7 +329,7 @@ def test_locking_discretisations_are_off():
 def test_without_regularisation():
     """aligned h = 6.4 mm, jamming, G_reg = 0 (the singular tangent: the first step needs
     cutbacks) against G_reg = 1 N/m: centre angle within 0.01° at every stop."""
-    a, b = run(shear_reg_N_per_m=0.0, h_m=0.0064), run(h_m=0.0064)
+    a, b = run(shear_regularisation_N_per_m=0.0, h_m=0.0064), run(h_m=0.0064)
     for s in bx.DEFAULT_STOPS:
         assert abs(a.row_at(s)["centre_angle_deg"] - b.row_at(s)["centre_angle_deg"]) < 0.01
 
@@ -334,7 +340,7 @@ def test_fine_mesh_reaches_25_percent_with_a_blended_switch(jamming):
     25 % (with the sharp switch this mesh crawls at 18.8 %: docs/bias_extension.md; 7 min
     serially). The centre angle at 25 % lies within 0.5° of the 12.8 mm default's (45.53°),
     as the discretisation study found for all locking-free meshes (0.2–0.4°)."""
-    fine = run(h_m=0.00125, transition_deg=0.25)
+    fine = run(h_m=0.00125, jamming_transition_deg=0.25)
     assert fine.rows[-1]["elongation"] == pytest.approx(0.25)
     d = fine.row_at(0.25)["centre_angle_deg"] - jamming.row_at(0.25)["centre_angle_deg"]
     assert abs(d) < 0.5, d

@@ -36,9 +36,19 @@ def test_list_and_scene_help():
 
 
 @pytest.mark.serial
-def test_bad_scene_option_is_a_clear_error(tmp_path):
-    r = _run_cli("run", "uniaxial-stretch", "--out", str(tmp_path), "--stretch", "0.5")
-    assert r.returncode == 2 and "--stretch must be in (1, 1.5]" in r.stderr
+def test_bad_scene_option_value_is_a_clear_error_with_its_own_exit_code(tmp_path):
+    """A value out of range (exit 5) names the option, its range and the value; an unknown
+    option is a usage error (exit 2); nothing is written in either case."""
+    r = _run_cli("run", "uniaxial-stretch", "--out", str(tmp_path / "a"), "--stretch", "0.5")
+    assert r.returncode == cli.EXIT_INVALID_VALUE == 5
+    assert "--stretch: stretch must be a finite number in (1, 1.5], got 0.5" in r.stderr
+    r = _run_cli("run", "uniaxial-stretch", "--out", str(tmp_path / "b"), "--n", "2.5")
+    assert r.returncode == 5 and "n must be an integer in [1, 2000], got '2.5'" in r.stderr
+    r = _run_cli("run", "uniaxial-stretch", "--out", str(tmp_path / "c"), "--cell", "hexagon")
+    assert r.returncode == 5 and "cell must be one of ('quadrilateral', 'triangle')" in r.stderr
+    r = _run_cli("run", "uniaxial-stretch", "--out", str(tmp_path / "d"), "--no-such-option", "1")
+    assert r.returncode == cli.EXIT_USAGE == 2
+    assert not any((tmp_path / k).exists() for k in "abcd")
 
 
 @pytest.mark.parametrize("form,cell,embed", [("total", "quadrilateral", "plane"),
@@ -78,7 +88,7 @@ def test_uniaxial_stretch_explicit_dynamic_relaxation(outdir):
     assert res["final"]["stretch"] == pytest.approx(1.05, rel=1e-10)
     assert res["final"]["relative_error"] < 1e-10 and res["steps_total"] > 100
     assert (out / "fields.xdmf").exists()
-    assert cli.main(["run", "uniaxial-stretch", "--out", str(out), "--solver", "explicit"]) == 2
+    assert cli.main(["run", "uniaxial-stretch", "--out", str(out), "--solver", "explicit"]) == 5
 
 
 @pytest.mark.parametrize("form", ["incremental", "single-frame"])
@@ -113,3 +123,32 @@ def test_add_the_law_to_an_existing_model_in_few_lines(tmp_path):
     # homogeneous stretch: the warp log strain is ln λ at every point
     assert res["warp_strain_min"] == pytest.approx(math.log(1.02), rel=1e-9)
     assert res["warp_strain_max"] == pytest.approx(math.log(1.02), rel=1e-9)
+
+
+@pytest.mark.serial
+def test_a_non_editable_install_runs_a_scene_from_another_folder(tmp_path):
+    """``pip install --no-deps --no-build-isolation .`` into a fresh venv (with the system's
+    dolfinx), then the command line from a folder outside the checkout: the specimen meshes are
+    package modules, so the scene builds its mesh and writes its results."""
+    venv = tmp_path / "venv"
+    subprocess.run(["/usr/bin/python3", "-m", "venv", "--system-site-packages", str(venv)],
+                   check=True, timeout=120)
+    r = subprocess.run([str(venv / "bin" / "pip"), "install", "-q", "--no-deps",
+                        "--no-build-isolation", "--no-index", str(ROOT)], capture_output=True,
+                       text=True, timeout=300, cwd=tmp_path,
+                       env=dict(os.environ, PIP_NO_INPUT="1", TMPDIR=str(tmp_path)))
+    assert r.returncode == 0, r.stderr[-2000:]
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    r = subprocess.run([str(venv / "bin" / "fabric-dolfinx"), "run", "simple-shear", "--out", "out",
+                        "--quiet", "--no-compare"], capture_output=True, text=True, timeout=300,
+                       cwd=work, env=env)
+    assert r.returncode == 0, r.stderr[-2000:]
+    res = json.loads((work / "out" / "results.json").read_text())
+    where = subprocess.run([str(venv / "bin" / "python"), "-c",
+                            "import fabric_dolfinx; print(fabric_dolfinx.__file__)"],
+                           capture_output=True, text=True, cwd=work, env=env).stdout
+    assert str(venv) in where and str(ROOT) not in where          # the installed copy ran
+    last = res["runs"][0]["steps"][-1]
+    assert abs(last["centre_yarn_angle_deg"] - last["trellis_angle_deg"]) < 0.5

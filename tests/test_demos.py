@@ -5,9 +5,9 @@ Each demo's numbers are checked against a reference written here or in the paper
 - shear: the paper's contrast (Figs. 6 and 9): the fabric's left edge keeps its length, the
   orthotropic model's grows by percents;
 - bias extension: the centre angle against the pin-jointed curve θ = 2·acos((D + d)/(√2·D)),
-  D = H − W, up to 12 % elongation (before jamming), within the issue's 0.5°;
+  D = H − W, up to 12 % elongation (before jamming), within 0.5°;
 - hemisphere drape: apex within 2° of 90°, no penetration beyond 0.1 mm, energy balance
-  within 5 % of the tool work (issue 6's lines; the quick drape is coarse and short).
+  within 5 % of the tool work (the quick drape is coarse and short).
 """
 import json
 import math

@@ -7,20 +7,17 @@ import numpy as np
 import pytest
 from mpi4py import MPI
 
-from fabric_dolfinx import compat, meshing
-from fabric_dolfinx.scenes import hemisphere_drape as H
+from fabric_dolfinx import compat, energies, fishnet, meshes, tools as T
+from fabric_dolfinx.cases import drape as H
+from fabric_dolfinx.cases.drape import measures as HM, moulds
+from fabric_dolfinx.cases.drape.config import DrapeConfig, bending_rigidity_Nm
 from fabric_dolfinx.solvers.explicit import ExplicitInstability
+from fabric_dolfinx.study import grids
 
 
 def args(**kw):
-    p = argparse.ArgumentParser()
-    H.add_arguments(p)
-    a = p.parse_args([])
-    a.quiet = True
-    a.frames = 0
-    for k, v in kw.items():
-        setattr(a, k, v)
-    return a
+    """The drape's config with no XDMF frames and the given changes."""
+    return DrapeConfig(**{"frames": 0, **kw})
 
 
 #: reduced-cost variant: 8 × 8 squares (128 triangles), faster tool, more mass scaling, a 3 mm
@@ -34,7 +31,7 @@ QUICK = dict(n=8, speed=4.0, ramp=0.004, hold=0.01, mass_scaling=100.0, damping=
 
 
 def test_blank_mesh_follows_the_yarns(comm):
-    sm = meshing.specimen_mesh("drape_blank", comm)
+    sm = meshes.specimen_mesh("drape_blank", comm)
     mesh = sm.mesh
     n_cells = comm.allreduce(compat.num_owned_cells(mesh), op=MPI.SUM)
     assert n_cells == 1250
@@ -53,7 +50,7 @@ def test_blank_mesh_follows_the_yarns(comm):
         nf = comm.allreduce(int(np.sum(sm.facet_tags.values == sm.tags[name])), op=MPI.SUM)
         assert nf >= 25
     with pytest.raises(ValueError, match="n must be"):
-        meshing.specimen_mesh("drape_blank", comm, n=0)
+        meshes.specimen_mesh("drape_blank", comm, n=0)
 
 
 @pytest.fixture(scope="module")
@@ -140,7 +137,7 @@ def test_hold_damping_brings_the_sheet_to_rest(comm, quick):
     a = [r for r in d0.history if r.t < t_stop]
     b = [r for r in d.history if r.t < t_stop]
     assert len(a) > 5 and [(r.step, r.internal, r.kinetic) for r in a] == [(r.step, r.internal, r.kinetic) for r in b]
-    with pytest.raises(ValueError, match="--hold-damping"):
+    with pytest.raises(ValueError, match="hold_damping"):
         H.Drape(args(**{**QUICK, "hold_damping": -1.0}), comm)
 
 
@@ -148,7 +145,7 @@ def test_quick_drape_with_a_rounded_rim(comm):
     """A fillet on the cavity's rim (tools.RoundedCavityBlock) goes through the solver unchanged:
     the quick drape closes with the same contact and energy lines."""
     d = H.Drape(args(**QUICK, rim_radius=0.003), comm)
-    assert isinstance(d.upper.shape, H.T.RoundedCavityBlock) and d.upper.shape.rho == 0.003
+    assert isinstance(d.upper.shape, T.RoundedCavityBlock) and d.upper.shape.rho == 0.003
     d.run()
     res = d.results()
     assert max(res["penetration_max_mm"].values()) <= 0.1
@@ -157,12 +154,11 @@ def test_quick_drape_with_a_rounded_rim(comm):
 
 
 def test_quick_drape_with_in_plane_yarn_bending(comm):
-    """--yarn-bending adds the yarns' geodesic bending (sheet.in_plane_yarn_bending_energy) to the
+    """--yarn-bending adds the yarns' geodesic bending (energies.surface_yarn_bending_energy) to the
     force and to U: the quick drape closes with the same contact and energy lines, stores some
     energy in it, and the stable step counts it (B_out + B_in). B_in = 0.02 N·m: with the full
     runs' 0.1 these 20 mm cells press into the cavity by 0.1006 mm on 2 ranks (0.057 serially)."""
     import dolfinx
-    from fabric_dolfinx import sheet
     B_in = 0.02
     d = H.Drape(args(**QUICK, yarn_bending=B_in), comm)
     assert d.ex.bending == pytest.approx(QUICK["bending"] + B_in)
@@ -170,7 +166,7 @@ def test_quick_drape_with_in_plane_yarn_bending(comm):
     res = d.results()
     assert max(res["penetration_max_mm"].values()) <= 0.1
     assert res["energy_balance_rel_tool_work"] < 0.05
-    Eg = compat.form(sheet.in_plane_yarn_bending_energy(d.u, B_in))
+    Eg = compat.form(energies.surface_yarn_bending_energy(d.u, B_in))
     E_in = comm.allreduce(dolfinx.fem.assemble_scalar(Eg), op=MPI.SUM)
     assert 0.0 < E_in < d.history[-1].internal
 
@@ -195,12 +191,12 @@ def test_quick_drape_blank_holder_holds_the_set_force(comm):
     exactly its set force, standing one fabric thickness below the face (later, when the coarse
     flange wrinkles, the wrinkles push the force-controlled ring down)."""
     d = H.Drape(args(**QUICK), comm)
-    F = d.args.holder_force
-    assert F == H.HOLDER_FORCE_N > 0
+    F = d.cfg.holder_force
+    assert F == DrapeConfig().holder_force == 300.0
     h = d.ex.run(d.t_end, max_steps=600, record_every=100)   # before the flange wrinkles
     for r in h[1:]:
         assert r.tool_force["holder"][2] == pytest.approx(-F, rel=1e-6)
-    face = d.args.gap + d.upper.translation(d.ex.t)[2]
+    face = d.cfg.gap + d.upper.translation(d.ex.t)[2]
     assert face - d.holder.z == pytest.approx(d.c, abs=5e-5)
     assert comm.allreduce(d.holder.iterations, op=MPI.MAX) <= 10
 
@@ -225,38 +221,39 @@ def test_collapsing_time_step_stops_with_a_message(comm):
 
 
 def test_bad_arguments(comm):
-    with pytest.raises(ValueError, match="--n"):
+    with pytest.raises(ValueError, match="n must be an integer in"):
         H.Drape(args(n=1), comm)
-    with pytest.raises(ValueError, match="--mass-scaling"):
+    with pytest.raises(ValueError, match="mass_scaling"):
         H.Drape(args(mass_scaling=0.5), comm)
-    with pytest.raises(ValueError, match="--cavity-radius"):
+    with pytest.raises(ValueError, match="cavity_radius"):
         H.Drape(args(cavity_radius=0.097), comm)
-    with pytest.raises(ValueError, match="--form incremental needs --compression full"):
+    with pytest.raises(ValueError, match="form incremental needs compression full"):
         H.Drape(args(form="incremental", compression="none"), comm)
-    with pytest.raises(ValueError, match="--form must be"):
+    with pytest.raises(ValueError, match="form must be one of"):
         H.Drape(args(form="single-frame"), comm)
     p = argparse.ArgumentParser()
-    H.add_arguments(p)
-    a = p.parse_args(["--form", "incremental", "--increment", "linear"])
+    DrapeConfig.add_arguments(p)
+    a = DrapeConfig.from_args(p.parse_args(["--form", "incremental", "--increment", "linear"]))
     assert (a.form, a.increment) == ("incremental", "linear")
-    assert (p.parse_args([]).form, p.parse_args([]).increment) == ("total", "log")
+    d = DrapeConfig.from_args(p.parse_args([]))
+    assert (d.form, d.increment) == ("total", "log")
     # bending: the shell's (Ẽa·c²/(12·s), the default), a dry fabric's, or a number
-    assert p.parse_args([]).bending == pytest.approx(9.0e4 * 0.58e-3 ** 2 / (12 * 0.00625))
-    assert p.parse_args(["--bending", "dry"]).bending == 2e-4
-    assert p.parse_args(["--bending", "1e-3"]).bending == 1e-3
-    with pytest.raises(ValueError, match="--bending must be 'shell', 'dry' or a rigidity"):
-        H.bending_rigidity_Nm("stiff")
-    with pytest.raises(ValueError, match="--bending must be"):
+    assert d.bending == pytest.approx(9.0e4 * 0.58e-3 ** 2 / (12 * 0.00625))
+    assert DrapeConfig.from_args(p.parse_args(["--bending", "dry"])).bending == 2e-4
+    assert DrapeConfig.from_args(p.parse_args(["--bending", "1e-3"])).bending == 1e-3
+    with pytest.raises(ValueError, match="bending must be 'shell', 'dry' or a rigidity"):
+        bending_rigidity_Nm("stiff")
+    with pytest.raises(ValueError, match="bending"):
         H.Drape(args(bending=-1.0), comm)
-    with pytest.raises(ValueError, match="--bending must be"):
+    with pytest.raises(ValueError, match="bending must be"):
         H.Drape(args(bending="stiff"), comm)
-    with pytest.raises(ValueError, match=r"--rim-radius must be in \[0, 0.02\] m"):
+    with pytest.raises(ValueError, match=r"rim_radius must be a finite number in \[0, 0.02\] m"):
         H.Drape(args(rim_radius=-1e-3), comm)
-    with pytest.raises(ValueError, match="--min-dt-ratio must be in"):
+    with pytest.raises(ValueError, match="min_dt_ratio must be a finite number in"):
         H.Drape(args(min_dt_ratio=1.0), comm)
-    with pytest.raises(ValueError, match=r"--jamming-angle must be in \(0, 90\) deg"):
+    with pytest.raises(ValueError, match=r"jamming_angle must be a finite number in \(0, 90\) deg"):
         H.Drape(args(jamming_angle=95.0), comm)
-    with pytest.raises(ValueError, match=r"--yarn-bending must be a rigidity >= 0 \[N·m\]"):
+    with pytest.raises(ValueError, match=r"yarn_bending must be a finite number in \[0, 1000\] N·m"):
         H.Drape(args(yarn_bending=-0.1), comm)
     # shear locking on request: Table 2's Ẽb before, the bias case's 2e4 N after
     sy = H.Drape(args(n=4, jamming_angle=20.0), comm).fab.shear_yarn
@@ -266,10 +263,11 @@ def test_bad_arguments(comm):
 def test_study_error_is_against_the_papers_angle():
     fe = {"equator_diagonal_angle_deg": 38.5, "energy_balance_rel_tool_work": 0.01,
           "penetration_max_mm": {"upper": 0.02}}
-    err, status = H.metrics({"fe": fe})
-    assert err == pytest.approx(38.5 - 35.2) and status == "ok" and err <= H.STUDY["goal"]
-    assert H.metrics({"fe": {**fe, "penetration_max_mm": {"upper": 0.2}}})[1] == "penetration"
-    assert H.metrics({"fe": {}}) == (None, "error")
+    metric = grids.DRAPE.metric
+    err, status = metric({"fe": fe})
+    assert err == pytest.approx(38.5 - 35.2) and status == "ok" and err <= grids.DRAPE.goal
+    assert metric({"fe": {**fe, "penetration_max_mm": {"upper": 0.2}}})[1] == "penetration"
+    assert metric({"fe": {}}) == (None, "error")
 
 
 def test_dome_gaps_of_a_sheet_with_a_lifted_ring():
@@ -283,7 +281,7 @@ def test_dome_gaps_of_a_sheet_with_a_lifted_ring():
     X = X.reshape(-1, 3)
     X = X[np.hypot(X[:, 0], X[:, 1]) < R]        # above the dome in plan view
     cur = X[:, None, :].repeat(3, axis=1)       # as (cells, 3 vertices, 3): one node per cell
-    g = H.dome_gaps(cur, cur, R, c)
+    g = HM.dome_gaps(cur, cur, R, c)
     assert g["band_lo_deg"] == [0.0, 40.0, 60.0, 75.0, 85.0]
     gaps = dict(zip(g["band_lo_deg"], g["max_gap_m"]))
     assert gaps[60.0] == pytest.approx(1e-3, abs=1e-12)
@@ -311,16 +309,16 @@ def test_liftoff_angle_against_a_numerical_tangent():
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if offset(mid) < 0 else (lo, mid)
         th_t = math.degrees(0.5 * (lo + hi))
-        assert H.liftoff_polar_angle_deg(R, c, Rc, g) == pytest.approx(th_t, abs=1e-9)
+        assert HM.liftoff_polar_angle_deg(R, c, Rc, g) == pytest.approx(th_t, abs=1e-9)
         # the ray at polar angle θ meets the tangent line n·x = Rm at |x| = Rm / (n·e_θ)
         for th in (th_t + 2.0, th_t + 8.0):
             n = np.array([math.sin(math.radians(th_t)), math.cos(math.radians(th_t))])
             e = np.array([math.sin(math.radians(th)), math.cos(math.radians(th))])
-            assert H.bridge_gap_m(th, R, c, Rc, g) == pytest.approx(Rm / float(n @ e) - Rm, rel=1e-12)
-        assert H.bridge_gap_m(th_t - 5.0, R, c, Rc, g) == 0.0
+            assert HM.bridge_gap_m(th, R, c, Rc, g) == pytest.approx(Rm / float(n @ e) - Rm, rel=1e-12)
+        assert HM.bridge_gap_m(th_t - 5.0, R, c, Rc, g) == 0.0
     # the numbers quoted in docs/drape.md
-    assert H.liftoff_polar_angle_deg(R, c, Rc, 0.0007) == pytest.approx(77.0, abs=0.05)
-    assert H.liftoff_polar_angle_deg(R, c, Rc, 0.003) == pytest.approx(75.65, abs=0.05)
+    assert HM.liftoff_polar_angle_deg(R, c, Rc, 0.0007) == pytest.approx(77.0, abs=0.05)
+    assert HM.liftoff_polar_angle_deg(R, c, Rc, 0.003) == pytest.approx(75.65, abs=0.05)
 
 
 # ------------------------------------------------------------------- full runs (slow)
@@ -352,18 +350,17 @@ def test_full_drape_default_acceptance(comm):
     0.7 mm, 1 m/s, mass scaling 25, 40 ms hold at 100/s): contact, energy, apex, at rest; the
     diagonal follows the fishnet in the zero-shear zone around the apex (to a polar angle of 45°;
     further out the sheet bulges off the dome, docs/drape.md)."""
-    from fabric_dolfinx import kinematic
     res = _full_run(comm)
     assert max(res["penetration_max_mm"].values()) <= 0.1
     assert res["energy_balance_rel_tool_work"] < 0.05
     assert abs(res["apex_angle_deg"] - 90.0) < 2.0
     assert res["kinetic_over_internal_end"] < 0.01
-    net = kinematic.fishnet_drape(side_m=0.32, spacing_m=0.00625)
+    net = fishnet.fishnet_drape(side_m=0.32, spacing_m=0.00625, dome_radius_m=moulds.DOME_RADIUS_M)
     s, a = net.diagonal()
     d = res["diagonal"]
     pol = np.asarray(d["polar_angle_deg"])
     apex = pol < 45.0
-    ref = np.interp(np.radians(pol[apex]) * H.DOME_RADIUS_M, s, np.minimum(a, 180 - a))
+    ref = np.interp(np.radians(pol[apex]) * moulds.DOME_RADIUS_M, s, np.minimum(a, 180 - a))
     assert np.max(np.abs(np.asarray(d["angle_deg"])[apex] - ref)) < 3.0
 
 
@@ -401,7 +398,7 @@ def test_full_drape_dry_fabric_bending_stays_above_the_window(comm):
     """The dry fabric's bending (2e-4 N·m, 2000 × softer than the shell's) lets the sheet wrinkle
     into the 2.4 mm clearance between dome and cavity instead of shearing: at rest 50.8° at the
     equator, and nodes on the dome stand off it by more than 1 mm between polar 60° and 85°."""
-    res = _full_run(comm, bending=H.bending_rigidity_Nm("dry"))
+    res = _full_run(comm, bending="dry")
     assert res["equator_diagonal_angle_deg"] > 45.0
     g = res["dome_gaps"]
     band = dict(zip(g["band_lo_deg"], g["max_gap_m"]))

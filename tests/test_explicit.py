@@ -8,21 +8,21 @@ import ufl
 import dolfinx
 from mpi4py import MPI
 
-from fabric_dolfinx import compat, meshing, params as P, sheet, tools as T
+from fabric_dolfinx import compat, energies, meshes, params as P, tools as T
 from fabric_dolfinx.material import FabricMaterial
-from fabric_dolfinx.scenes.common import facet_dofs
+from fabric_dolfinx.bcs import facet_dofs
 from fabric_dolfinx.solvers.explicit import ExplicitDynamics, ExplicitInstability, ToolContact
 
 RHO = 0.8
 
 
 def make(comm, n=4, side=0.04, bending=2e-4, height=0.0):
-    sm = meshing.specimen_mesh("drape_blank", comm, n=n, side_m=side, height_m=height)
+    sm = meshes.specimen_mesh("drape_blank", comm, n=n, side_m=side, height_m=height)
     V = compat.functionspace(sm.mesh, "Lagrange", 1, (3,))
     u = dolfinx.fem.Function(V)
     mat = FabricMaterial(sm.mesh, P.table2_drape(shear_regularisation_N_per_m=50.0), u)
     v = ufl.TestFunction(V)
-    Eb = sheet.bending_energy(u, bending)
+    Eb = energies.hinge_bending_energy(u, bending)
     L = mat.internal_work(v) + ufl.derivative(Eb, u, v)
     U = mat.energy_density() * mat.dx + Eb
     return sm, V, u, mat, L, U
@@ -39,7 +39,7 @@ def stretch(u, eps):
 def test_lumped_mass_is_the_areal_density_times_area(comm):
     sm, V, u, mat, L, U = make(comm)
     ex = ExplicitDynamics(u, L, U, areal_density_kg_per_m2=RHO, mass_scaling=4.0,
-                          cell_stiffness=sheet.membrane_stiffness(mat), gravity_m_per_s2=(0, 0, 0))
+                          cell_stiffness=mat.membrane_stiffness(), gravity_m_per_s2=(0, 0, 0))
     assert ex.total_mass == pytest.approx(RHO * 4.0 * 0.02 * 0.02, rel=1e-12)
     # the estimate is the 1D bar limit h/c on the smallest altitude: c = √(Ẽ/(s·ρ))
     c = math.sqrt(9.0e4 / 0.00625 / (4.0 * RHO))
@@ -50,7 +50,7 @@ def test_free_vibration_conserves_energy(comm):
     sm, V, u, mat, L, U = make(comm)
     stretch(u, 1e-3)
     ex = ExplicitDynamics(u, L, U, areal_density_kg_per_m2=RHO,
-                          cell_stiffness=sheet.membrane_stiffness(mat), gravity_m_per_s2=(0, 0, 0))
+                          cell_stiffness=mat.membrane_stiffness(), gravity_m_per_s2=(0, 0, 0))
     E0 = ex.internal_energy()
     assert E0 > 0
     hist = ex.run(1.0, record_every=50, max_steps=600)
@@ -77,13 +77,13 @@ def test_incremental_form_in_free_vibration(comm, increment):
             mat = FabricMaterial(sm.mesh, P.table2_drape(shear_regularisation_N_per_m=50.0), u,
                                  form="incremental", increment=increment)
             v = ufl.TestFunction(V)
-            L = mat.internal_work(v) + ufl.derivative(sheet.bending_energy(u, 2e-4), u, v)
+            L = mat.internal_work(v) + ufl.derivative(energies.hinge_bending_energy(u, 2e-4), u, v)
         stretch(u, 1e-3)
         E0 = FabricMaterial(sm.mesh, P.table2_drape(shear_regularisation_N_per_m=50.0), u)
         E0 = comm.allreduce(dolfinx.fem.assemble_scalar(compat.form(E0.energy_density() * E0.dx)),
                             op=MPI.SUM)
         ex = ExplicitDynamics(u, L, U if form == "total" else "work", state=None if form == "total" else mat,
-                              areal_density_kg_per_m2=RHO, cell_stiffness=sheet.membrane_stiffness(mat),
+                              areal_density_kg_per_m2=RHO, cell_stiffness=mat.membrane_stiffness(),
                               gravity_m_per_s2=(0, 0, 0))
         runs[form] = (ex.run(1.0, record_every=50, max_steps=600), u.x.array.copy(), E0)
         if form == "incremental":          # the solver committed the state at the final u
@@ -111,7 +111,7 @@ def test_twice_the_estimated_step_is_detected(comm):
     sm, V, u, mat, L, U = make(comm)
     stretch(u, 1e-3)
     ex = ExplicitDynamics(u, L, U, areal_density_kg_per_m2=RHO, dt_factor=2.0,
-                          cell_stiffness=sheet.membrane_stiffness(mat), gravity_m_per_s2=(0, 0, 0),
+                          cell_stiffness=mat.membrane_stiffness(), gravity_m_per_s2=(0, 0, 0),
                           reference_speed_m_per_s=0.1)
     with pytest.raises(ExplicitInstability, match=r"dt = .* stable estimate = ") as err:
         ex.run(1.0, max_steps=2000)
@@ -125,7 +125,7 @@ def test_sheet_comes_to_rest_on_a_plane(comm):
     sm, V, u, mat, L, U = make(comm, height=0.0013)
     plate = T.RigidTool("plate", T.HalfSpace((0, 0, 0), (0, 0, 1)), friction=0.2)
     ex = ExplicitDynamics(u, L, U, areal_density_kg_per_m2=RHO, mass_scaling=100.0,
-                          cell_stiffness=sheet.membrane_stiffness(mat), damping_per_s=400.0,
+                          cell_stiffness=mat.membrane_stiffness(), damping_per_s=400.0,
                           tools=[ToolContact(plate, 0.29e-3)], reference_speed_m_per_s=0.1,
                           penalty_factor=1e-4)
     hist = ex.run(0.1, record_every=500)
@@ -160,7 +160,7 @@ def test_sheet_settles_on_a_shape_of_ones_own(comm):
     sm, V, u, mat, L, U = make(comm, height=0.0003)
     roller = T.RigidTool("roller", _Roller(0.01, 0.01, -0.01), friction=0.2)
     ex = ExplicitDynamics(u, L, U, areal_density_kg_per_m2=RHO, mass_scaling=400.0,
-                          cell_stiffness=sheet.membrane_stiffness(mat), damping_per_s=120.0,
+                          cell_stiffness=mat.membrane_stiffness(), damping_per_s=120.0,
                           tools=[ToolContact(roller, 0.29e-3)], reference_speed_m_per_s=0.1,
                           penalty_factor=1e-3)
     assert not ex.tools[0].tool.gap_bounded_by_motion      # no Lipschitz claim: every node checked
@@ -196,7 +196,7 @@ def test_bending_energy_of_a_cylinder_about_a_yarn_axis(comm, axis):
     B, kappa, side = 2e-4, 5.0, 0.08
     sm, V, u, mat, L, U = make(comm, n=16, side=side, bending=B)
     _cylinder(u, kappa, axis)
-    Eb = compat.form(sheet.bending_energy(u, B))
+    Eb = compat.form(energies.hinge_bending_energy(u, B))
     E = comm.allreduce(dolfinx.fem.assemble_scalar(Eb), op=MPI.SUM)
     # hinges at the grid lines across the bending: 16 columns → 15 interior lines; the
     # closed form over the strip between the first and last centroid lines
@@ -214,19 +214,18 @@ def _arc_in_plane(X, kappa):
 
 
 def test_in_plane_yarn_bending_sees_only_the_geodesic_kink(comm):
-    """sheet.in_plane_yarn_bending_energy: zero for a sheet bent out of its plane (cylinders about
+    """energies.surface_yarn_bending_energy: zero for a sheet bent out of its plane (cylinders about
     either yarn axis) and for homogeneous deformations; on a flat sheet the in-plane module's
     energy (yarn_bending, tested against concentric arcs); unchanged when that flat arc is
     then wrapped isometrically onto a cylinder (geodesic curvature is intrinsic), where the
     total yarn kink grows."""
-    from fabric_dolfinx import yarn_bending
     B, kappa, side = 0.1, 5.0, 0.08
     sm, V, u, mat, L, U = make(comm, n=16, side=side, bending=B)
-    Eg = compat.form(sheet.in_plane_yarn_bending_energy(u, B))
-    Etot = compat.form(yarn_bending.energy(u, (ufl.as_vector((1.0, 0, 0)), ufl.as_vector((0, 1.0, 0))), B))
-    Eh = compat.form(sheet.bending_energy(u, B))
+    Eg = compat.form(energies.surface_yarn_bending_energy(u, B))
+    Etot = compat.form(energies.yarn_bending_energy(u, (ufl.as_vector((1.0, 0, 0)), ufl.as_vector((0, 1.0, 0))), B))
+    Eh = compat.form(energies.hinge_bending_energy(u, B))
 
-    def energies():
+    def measured():
         return [comm.allreduce(dolfinx.fem.assemble_scalar(f), op=MPI.SUM) for f in (Eg, Etot, Eh)]
     X = V.tabulate_dof_coordinates()[:, :3]
     a = u.x.array.reshape(-1, 3)
@@ -234,7 +233,7 @@ def test_in_plane_yarn_bending_sees_only_the_geodesic_kink(comm):
     for axis in (0, 1):
         a[:] = 0.0
         _cylinder(u, kappa, axis)
-        g, tot, h = energies()
+        g, tot, h = measured()
         assert h > 0.5 * hinge_scale
         assert abs(g) < 1e-12 * h
         assert tot == pytest.approx(h, rel=0.05)      # the total kink is the out-of-plane one here
@@ -243,26 +242,26 @@ def test_in_plane_yarn_bending_sees_only_the_geodesic_kink(comm):
     Fh = np.array([[1.0, s30, 0], [0, c30, 0], [0, 0, 1.0]])
     Q = np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]]) @ np.array([[1, 0, 0], [0, c30, -s30], [0, s30, c30]])
     a[:] = X @ (Q @ Fh).T - X
-    assert abs(energies()[0]) < 1e-14
+    assert abs(measured()[0]) < 1e-14
     # in-plane arcs, flat: the in-plane module's energy to O(φ²)
     P_arc = _arc_in_plane(X, kappa)
     a[:] = P_arc - X
-    g_flat, tot_flat, h_flat = energies()
+    g_flat, tot_flat, h_flat = measured()
     assert g_flat > 0.5 * hinge_scale and abs(h_flat) < 1e-12 * g_flat
     assert g_flat == pytest.approx(tot_flat, rel=2e-3)
     # the same flat arc wrapped onto a cylinder about y (isometric): the geodesic kink stays
     k2 = 4.0
     w = np.stack([np.sin(k2 * P_arc[:, 0]) / k2, P_arc[:, 1], (1 - np.cos(k2 * P_arc[:, 0])) / k2], axis=1)
     a[:] = w - X
-    g_wrap, tot_wrap, _ = energies()
+    g_wrap, tot_wrap, _ = measured()
     assert g_wrap == pytest.approx(g_flat, rel=0.02)
     # the total kink adds the wrap's normal curvature: of the order of ½·B·k2²·area
     assert tot_wrap - g_wrap > 0.3 * 0.5 * B * k2 ** 2 * (side / 2) ** 2
     for bad in (-0.1, float("inf")):
-        with pytest.raises(ValueError, match="yarn_bending_Nm must be >= 0 N·m"):
-            sheet.in_plane_yarn_bending_energy(u, bad)
-        with pytest.raises(ValueError, match="rigidity_Nm must be >= 0 N·m"):
-            sheet.bending_energy(u, bad)
+        with pytest.raises(ValueError, match=r"yarn_bending_Nm must be a finite number in \[0, inf\) N·m"):
+            energies.surface_yarn_bending_energy(u, bad)
+        with pytest.raises(ValueError, match=r"bending_Nm must be a finite number in \[0, inf\) N·m"):
+            energies.hinge_bending_energy(u, bad)
 
 
 def test_shell_bending_rigidity_is_the_laws_stress_through_the_thickness(comm):
@@ -285,12 +284,12 @@ def test_shell_bending_rigidity_is_the_laws_stress_through_the_thickness(comm):
             sig = law.yarn_cauchy(kin, law.yarn_forces(kin, p), c)
             M += wi * zi * eval_at_first_point(mesh, sig[axis, axis], np.zeros((1, 2)))[0]
         moments.append(M / kappa)
-    B = sheet.shell_bending_rigidities_Nm(p)
+    B = p.shell_bending_rigidities_Nm
     # about the weft the fictitious shear yarn adds Ẽb/Ẽg = 1.1e-4 (left out of the closed form)
     assert moments == pytest.approx(list(B), rel=2e-4)
     assert B[0] == pytest.approx(9.0e4 * c ** 2 / (12 * 0.0075))
     # Table 2: 0.404 N·m, three orders above the dry fabric's
-    assert sheet.shell_bending_rigidities_Nm(P.table2_drape())[0] == pytest.approx(0.40368, rel=1e-4)
+    assert P.table2_drape().shell_bending_rigidities_Nm[0] == pytest.approx(0.40368, rel=1e-4)
 
 
 def test_stable_step_bounds_the_bending_frequency():
@@ -298,16 +297,17 @@ def test_stable_step_bounds_the_bending_frequency():
     dense, computed here) and within 10 % of it."""
     import dolfinx.fem.petsc
     B, side, n = 0.4, 0.04, 6
-    sm = meshing.specimen_mesh("drape_blank", MPI.COMM_SELF, n=n, side_m=side, height_m=0.0)
+    sm = meshes.specimen_mesh("drape_blank", MPI.COMM_SELF, n=n, side_m=side, height_m=0.0)
     V = compat.functionspace(sm.mesh, "Lagrange", 1, (3,))
     u = dolfinx.fem.Function(V)
-    Eb = sheet.bending_energy(u, B)
+    Eb = energies.hinge_bending_energy(u, B)
     v, w = ufl.TestFunction(V), ufl.TrialFunction(V)
     K = dolfinx.fem.petsc.assemble_matrix(compat.form(ufl.derivative(ufl.derivative(Eb, u, v), u, w)))
     K.assemble()
     ex = ExplicitDynamics(u, ufl.derivative(Eb, u, v), areal_density_kg_per_m2=RHO,
                           cell_stiffness=lambda: np.zeros(compat.num_owned_cells(sm.mesh)),
-                          gravity_m_per_s2=(0, 0, 0), bending_rigidity_Nm=B)
+                          gravity_m_per_s2=(0, 0, 0), bending_rigidity_Nm=B,
+                          bending_frequency_factor=energies.HINGE_FREQUENCY_FACTOR)
     m = np.repeat(ex.m, 3)
     s = 1.0 / np.sqrt(m)
     lam = np.linalg.eigvalsh(s[:, None] * K.convert("dense").getDenseArray() * s[None, :]).max()
@@ -315,7 +315,7 @@ def test_stable_step_bounds_the_bending_frequency():
     assert exact * 0.9 < ex.dt_estimate <= exact
     # the yarns' in-plane bending (largest eigenvalue 8.05·B/(ρ·h⁴), half the hinge's) stays
     # below the same bound, so B_out + B_in is a safe input
-    Eg = sheet.in_plane_yarn_bending_energy(u, B)
+    Eg = energies.surface_yarn_bending_energy(u, B)
     K = dolfinx.fem.petsc.assemble_matrix(compat.form(ufl.derivative(ufl.derivative(Eg, u, v), u, w)))
     K.assemble()
     lam = np.linalg.eigvalsh(s[:, None] * K.convert("dense").getDenseArray() * s[None, :]).max()
@@ -333,7 +333,7 @@ def test_distributed_equals_serial(comm):
         stretch(u, 5e-4)
         plate = T.RigidTool("plate", T.HalfSpace((0, 0, 0), (0, 0, 1)), friction=0.2)
         ex = ExplicitDynamics(u, L, U, areal_density_kg_per_m2=RHO, mass_scaling=10.0,
-                              cell_stiffness=sheet.membrane_stiffness(mat), damping_per_s=10.0,
+                              cell_stiffness=mat.membrane_stiffness(), damping_per_s=10.0,
                               tools=[ToolContact(plate, 0.29e-3)], reference_speed_m_per_s=0.1)
         h = ex.run(1.0, max_steps=400)[-1]
         out.append([h.internal, h.kinetic, h.tool_work, h.friction, h.tool_force["plate"][2], h.t])

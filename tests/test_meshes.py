@@ -1,4 +1,4 @@
-"""Specimen meshes (meshes/*.py through fabric_dolfinx.meshing): counts, areas, tagged edge
+"""Specimen meshes (the modules of fabric_dolfinx.meshes): counts, areas, tagged edge
 lengths, element edge directions, parameter checks. Counts and integrals are summed over ranks."""
 import math
 
@@ -10,7 +10,7 @@ import dolfinx.fem
 import dolfinx.mesh
 from mpi4py import MPI
 
-from fabric_dolfinx import compat, meshing
+from fabric_dolfinx import compat, meshes
 
 W, H = 0.2032, 0.4064          # the paper's bias specimen [m]
 
@@ -55,7 +55,7 @@ def along(vecs, d, tol=1e-9):
 
 # ---------------------------------------------------------------------------------- square sheet
 def test_square_sheet_default(comm):
-    sm = meshing.square_sheet(comm)
+    sm = meshes.square_sheet(comm)
     side = 0.2
     assert sm.mesh.topology.cell_type == dolfinx.mesh.CellType.quadrilateral
     assert sm.mesh.geometry.dim == 2
@@ -78,7 +78,7 @@ def test_square_sheet_default(comm):
 @pytest.mark.parametrize("diagonal", ["right", "left", "alternate"])
 def test_square_sheet_triangles(comm, diagonal):
     n, side = 4, 0.5
-    sm = meshing.square_sheet(comm, side_m=side, n=n, cell="triangle", diagonal=diagonal)
+    sm = meshes.square_sheet(comm, side_m=side, n=n, cell="triangle", diagonal=diagonal)
     assert sm.mesh.topology.cell_type == dolfinx.mesh.CellType.triangle
     assert num_cells(sm) == 2 * n * n
     assert area(sm) == pytest.approx(side ** 2, rel=1e-12)
@@ -101,18 +101,18 @@ def test_square_sheet_triangles(comm, diagonal):
 
 
 def test_square_sheet_as_a_surface_in_3d(comm):
-    sm = meshing.square_sheet(comm, side_m=0.2, n=4, gdim=3)
+    sm = meshes.square_sheet(comm, side_m=0.2, n=4, gdim=3)
     x = sm.mesh.geometry.x
     assert sm.mesh.geometry.dim == 3 and sm.mesh.topology.dim == 2
     assert np.all(x[:, 2] == 0.0) and np.isclose(comm.allreduce(x[:, 0].max(), op=MPI.MAX), 0.2)
     with pytest.raises(ValueError, match="gdim must be 2 or 3"):
-        meshing.square_sheet(comm, gdim=4)
+        meshes.square_sheet(comm, gdim=4)
 
 
 # ---------------------------------------------------------------------------------- bias specimen
 @pytest.mark.parametrize("quarter", [False, True])
 def test_bias_aligned_45(comm, quarter):
-    sm = meshing.bias_specimen(comm, quarter=quarter)
+    sm = meshes.bias_specimen(comm, quarter=quarter)
     M, N = sm.info["lattice_MN"]
     assert (M, N) == (22, 44)                  # h = 6.4 mm: 22 lattice steps over W/2
     assert sm.info["mesh_yarn_angle_deg"] == pytest.approx(45.0, abs=1e-12)
@@ -141,7 +141,7 @@ FACETS = ("bottom_clamp", "top_clamp", "left", "right", "sym_x", "sym_y")
 
 
 def test_bias_aligned_other_angle(comm):
-    sm = meshing.bias_specimen(comm, yarn_angle_deg=30.0, h_m=0.01, quarter=True)
+    sm = meshes.bias_specimen(comm, yarn_angle_deg=30.0, h_m=0.01, quarter=True)
     ang = math.radians(sm.info["mesh_yarn_angle_deg"])
     assert abs(sm.info["mesh_yarn_angle_deg"] - 30.0) <= 0.05
     e = cell_edges(sm)
@@ -155,7 +155,7 @@ def test_bias_aligned_other_angle(comm):
                                            ("unstructured", False), ("unstructured", True)])
 def test_bias_other_kinds(comm, kind, quarter):
     h = 0.02
-    sm = meshing.bias_specimen(comm, mesh_kind=kind, h_m=h, quarter=quarter)
+    sm = meshes.bias_specimen(comm, mesh_kind=kind, h_m=h, quarter=quarter)
     w, l = (W / 2, H / 2) if quarter else (W, H)
     assert area(sm) == pytest.approx(w * l, rel=1e-12)
     assert edge_length(sm, "top_clamp") == pytest.approx(w, rel=1e-12)
@@ -207,17 +207,17 @@ def test_bad_parameters(comm, monkeypatch, name, params, word):
     started = []
     monkeypatch.setattr(gmsh, "initialize", lambda *a, **k: started.append(1))
     with pytest.raises(ValueError, match=word):
-        meshing.specimen_mesh(name, comm, **params)
+        meshes.specimen_mesh(name, comm, **params)
     assert not started                              # rejected before gmsh starts
 
 
 def test_available():
-    assert {"square_sheet", "bias_specimen"} <= set(meshing.available())
+    assert {"square_sheet", "bias_specimen"} <= set(meshes.available())
 
 
 def test_build_error_reaches_all_ranks(comm, monkeypatch):
     """An exception in build() on rank 0 is raised on every rank (no rank left waiting)."""
-    real = meshing.load_module("square_sheet")
+    real = meshes.load_module("square_sheet")
 
     class Broken:
         DEFAULTS, TAGS, GDIM = real.DEFAULTS, real.TAGS, real.GDIM
@@ -227,11 +227,11 @@ def test_build_error_reaches_all_ranks(comm, monkeypatch):
         def build(model, **params):
             raise KeyError("boom")
 
-    monkeypatch.setattr(meshing, "load_module", lambda name: Broken)
+    monkeypatch.setattr(meshes, "load_module", lambda name: Broken)
     with pytest.raises(RuntimeError, match="boom"):
-        meshing.specimen_mesh("square_sheet", comm)
+        meshes.specimen_mesh("square_sheet", comm)
     monkeypatch.undo()
-    sm = meshing.square_sheet(comm, n=2)        # gmsh was finalised: a new mesh builds fine
+    sm = meshes.square_sheet(comm, n=2)        # gmsh was finalised: a new mesh builds fine
     assert num_cells(sm) == 4
 
 
@@ -244,7 +244,7 @@ def test_partition_is_repeatable(comm):
     assert os.environ.get("SCOTCH_PTHREAD_NUMBER") is not None
 
     def owned_midpoints():
-        sm = meshing.specimen_mesh("drape_blank", comm, n=12)
+        sm = meshes.specimen_mesh("drape_blank", comm, n=12)
         mesh = sm.mesh
         n = compat.num_owned_cells(mesh)
         mid = dolfinx.mesh.compute_midpoints(mesh, 2, np.arange(n, dtype=np.int32))

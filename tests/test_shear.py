@@ -1,18 +1,19 @@
-"""Simple and pure shear of the square sheet (issue 4; Yu et al. 2002, Figs. 5–11).
+"""Simple and pure shear of the square sheet (Yu et al. 2002, Figs. 5–11).
 
-References are derived in this file, independently of fabric_dolfinx.scenes.shear_common:
+References are derived in this file, independently of fabric_dolfinx.cases.shear.measures:
 with inextensible yarns the sheet is a pin-jointed trellis, one degree of freedom φ (the turn of
 a yarn family), and the edge traction p follows from the energy balance
     p · dWork(φ)/dφ = L² · dW(φ)/dφ,
-W the stored energy per reference area (MODEL.md: W = Σ (ℓ_i0/A0)·Ẽ_i·ψ(ε_i), only the
+W the stored energy per reference area (the total form's potential: W = Σ (ℓ_i0/A0)·Ẽ_i·ψ(ε_i), only the
 fictitious yarn strains, ε_⊥ = ln(J/λ_α) = ln sin θ; plus the printed resin c·(E_M/3)·E:E) and
 Work(φ) = ∫ t̂·u ds the work of the unit traction pattern on the trellis displacement
 u = (F(φ) − I)·X, integrated along the edges here. The simple-shear trellis turns the warp
 (F = [[cos φ, 0], [sin φ, 1]], θ = 90° − φ); the pure-shear trellis turns both families towards
 each other (F = [[cos φ, sin φ], [sin φ, cos φ]], θ = 90° − 2φ).
 
-The default suite uses the paper's 10×10 mesh and short load paths; the refinement study is
-marked slow. Everything runs on 1 and on 2 ranks (test_two_ranks_equal_one_rank needs 2).
+The default suite uses the paper's 10×10 mesh (passed explicitly: the config's default is the
+command line's 5×5) and short load paths; the refinement study is marked slow. Everything runs
+on 1 and on 2 ranks (test_two_ranks_equal_one_rank needs 2).
 """
 import json
 import math
@@ -23,15 +24,24 @@ import pytest
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from fabric_dolfinx import compat, params as P
-from fabric_dolfinx.scenes import pure_shear, registry, simple_shear
-from fabric_dolfinx.scenes.shear_common import ShearConfig, ShearRun, run_scene
+from fabric_dolfinx import cases, compat, params as P
+from fabric_dolfinx.cases.shear import pure, simple
+from fabric_dolfinx.cases.shear.config import ShearConfig
+from fabric_dolfinx.cases.shear.run import ShearRun, run as run_scene
 from fabric_dolfinx.solvers import SolverFailure
 
 FAB = P.table1_shear()          # Ẽa = 1.5e5 N, Ẽg = 1.3e5 N, Ẽb = 10 N, E_M = 1e3 Pa
 L = 0.2                          # sheet side [m] (the scenes' default)
-SCENES = {"simple": simple_shear.GEOMETRY, "pure": pure_shear.GEOMETRY}
+SCENES = {"simple": simple.GEOMETRY, "pure": pure.GEOMETRY}
 TARGETS = (80.0, 70.0, 60.0)     # trellis yarn angles of the acceptance checks [deg]
+#: the settings these tests were written with where ShearConfig's defaults are now the command
+#: line's (n = 5, checkpoints 80 and 70): the paper's 10×10 mesh, no checkpoints
+OLD = dict(n=10, checkpoints_deg=())
+
+
+def config(**kw):
+    """ShearConfig with OLD under the given changes."""
+    return ShearConfig(**{**OLD, **kw})
 
 
 # ------------------------------------------------------------------- trellis reference (independent)
@@ -97,7 +107,7 @@ def test_reference_closed_forms():
         pure = (k * abs(math.log(math.sin(r))) * math.cos(r) + mu * math.sin(r) * math.cos(r)) \
             / math.cos(math.radians(90.0 - th) / 2.0)
         assert reference_load("pure", th) == pytest.approx(pure, rel=1e-6)
-    # the issue's number: yarns only (resin off) 129.76 N/m at 60°; the resin adds c·E_M/3·cos θ
+    # yarns only (resin off): 129.76 N/m at 60°; the resin adds c·E_M/3·cos θ
     dry = P.table1_shear(resin_modulus_Pa=0.0)
     assert reference_load("simple", 60.0, dry) == pytest.approx(129.7, abs=0.1)
     assert reference_load("simple", 60.0) - reference_load("simple", 60.0, dry) == pytest.approx(
@@ -109,8 +119,9 @@ _RUNS = {}
 
 
 def shear_run(kind, comm=MPI.COMM_WORLD, **kw):
-    """A solved ShearRun (cached per scene, configuration and communicator)."""
-    cfg = ShearConfig(**kw)
+    """A solved ShearRun (cached per scene, configuration and communicator); settings: OLD with
+    the changes ``kw``."""
+    cfg = config(**kw)
     key = (kind, cfg, comm.size if comm is MPI.COMM_WORLD else "self")
     if key not in _RUNS:
         run = ShearRun(SCENES[kind], cfg, comm)
@@ -196,10 +207,10 @@ def test_orthotropic_force_control_fails_clearly(outdir):
     """Under the fabric's 60° load the orthotropic sheet cannot converge: SolverFailure naming the
     scene, law, control and last converged load; results.json and the XDMF keep the last good state.
     The run goes to the orthotropic limit load (~16 N/m, the sheet sheared by Δ ≈ 2L) and stops."""
-    args = _args(law="orthotropic", compare=False, steps=4, max_cutbacks=2, max_it=15)
+    cfg = _cli_config(law="orthotropic", compare=False, steps=4, max_cutbacks=2, max_it=15)
     out = Path(outdir) / "ortho_force"
     with pytest.raises(SolverFailure) as info:
-        run_scene(simple_shear.GEOMETRY, args, out, lambda msg: None)
+        run_scene(simple.GEOMETRY, cfg, out, lambda msg: None)
     exc = info.value
     msg = str(exc)
     for part in ("simple-shear", "orthotropic", "force control", "no convergence",
@@ -262,7 +273,7 @@ def test_newton_quadratic(control):
     norms themselves. Force control: the residual norm mixes the stiff yarns and the soft trellis
     mode (stiffness ratio ~1e8) and is not monotone; the Newton decrement F·K⁻¹F [J] (affine
     invariant) shows the quadratic rate."""
-    run = ShearRun(simple_shear.GEOMETRY, ShearConfig(control=control, angle_deg=60.0, steps=10),
+    run = ShearRun(simple.GEOMETRY, config(control=control, angle_deg=60.0, steps=10),
                    MPI.COMM_WORLD)
     run.solve()
     snes = run.problem.snes
@@ -313,7 +324,7 @@ def test_dry_fabric_regularisation_changes_less_than_001_deg():
     differs by < 0.01° at 80°, 70° and 60°."""
     dry = dict(resin_modulus_Pa=0.0)
     with pytest.raises(SolverFailure):
-        ShearRun(simple_shear.GEOMETRY, ShearConfig(max_cutbacks=4, **dry), MPI.COMM_WORLD).solve()
+        ShearRun(simple.GEOMETRY, config(max_cutbacks=4, **dry), MPI.COMM_WORLD).solve()
     exact = shear_run("simple", control="displacement", checkpoints_deg=(80.0, 70.0), steps=5, **dry)
     for th, s in checkpoint_states(exact).items():
         reg = shear_run("simple", shear_regularisation_N_per_m=0.05, load_N_per_m=s["load_N_per_m"],
@@ -372,22 +383,18 @@ def test_surface_embedding_equals_plane(kind, cell):
 
 
 # ------------------------------------------------------------------------- CLI and input checks
-def _args(**kw):
-    """The argparse namespace of ``fabric-dolfinx run simple-shear|pure-shear`` with changes."""
-    import argparse
-    p = argparse.ArgumentParser()
-    simple_shear.add_arguments(p)
-    a = p.parse_args([])
-    for k, v in kw.items():
-        setattr(a, k, v)
-    return a
+def _cli_config(**kw):
+    """The config of ``fabric-dolfinx run simple-shear|pure-shear`` (no options) with changes."""
+    from fabric_dolfinx.cli import scene_parser
+    a = scene_parser(simple.SCENE).parse_args([])
+    return ShearConfig.from_args(a).replace(**kw)
 
 
 @pytest.mark.parametrize("kind", ["simple", "pure"])
 def test_scene_outputs(outdir, kind):
     geo = SCENES[kind]
     out = Path(outdir) / kind
-    res = run_scene(geo, _args(n=4, steps=3, angle_deg=75.0, checkpoints_deg=[80.0]), out,
+    res = run_scene(geo, _cli_config(n=4, steps=3, angle_deg=75.0, checkpoints_deg=[80.0]), out,
                     lambda msg: None)
     assert [r["label"] for r in res["runs"]] == ["non-orthogonal", "orthotropic"]
     step = res["runs"][0]["steps"][-1]
@@ -434,7 +441,7 @@ def test_ldlt_default_gives_the_lu_answer(kind):
     assert d_angle < 1e-7 and d_disp < 1e-9
     inc = shear_run(kind, form="incremental", **FORCE)
     assert inc.problem.linear_solver == "preonly/lu (mumps)"
-    ortho = ShearRun(SCENES[kind], ShearConfig(law="orthotropic", **FORCE), MPI.COMM_WORLD)
+    ortho = ShearRun(SCENES[kind], config(law="orthotropic", **FORCE), MPI.COMM_WORLD)
     assert ortho.problem.linear_solver == "preonly/lu (mumps)"      # not solved: set-up only
     with pytest.raises(ValueError, match="linear_solver"):
         ShearConfig(linear_solver="cholesky").validate()
@@ -443,8 +450,9 @@ def test_ldlt_default_gives_the_lu_answer(kind):
 def test_scene_outputs_p2(outdir):
     """simple shear, Q2 on 4×4 quadrilaterals: XDMF and plots from the P1 interpolation of u."""
     out = Path(outdir) / "simple-p2"
-    res = run_scene(SCENES["simple"], _args(n=4, steps=3, angle_deg=75.0, checkpoints_deg=[80.0],
-                                            degree=2), out, lambda msg: None)
+    res = run_scene(SCENES["simple"], _cli_config(n=4, steps=3, angle_deg=75.0,
+                                                  checkpoints_deg=[80.0], degree=2),
+                    out, lambda msg: None)
     assert res["runs"][0]["element"].startswith("P2/Q2")
     MPI.COMM_WORLD.barrier()
     for f in res["files"]:
@@ -456,8 +464,9 @@ def test_scene_outputs_surface(outdir):
     """pure shear as a surface in 3D: results say so, files are written, the orthotropic
     comparison stays on the 2D mesh."""
     out = Path(outdir) / "pure-surface"
-    res = run_scene(SCENES["pure"], _args(n=4, steps=3, angle_deg=75.0, checkpoints_deg=[80.0],
-                                          embed="surface"), out, lambda msg: None)
+    res = run_scene(SCENES["pure"], _cli_config(n=4, steps=3, angle_deg=75.0,
+                                                checkpoints_deg=[80.0], embed="surface"),
+                    out, lambda msg: None)
     main, ortho = res["runs"]
     assert main["gdim"] == 3 and main["config"]["embed"] == "surface"
     assert "surface in 3D" in main["element"]
@@ -471,8 +480,8 @@ def test_scene_outputs_surface(outdir):
 
 
 def test_registered_in_cli():
-    reg = registry()
-    assert reg["simple-shear"] is simple_shear and reg["pure-shear"] is pure_shear
+    reg = cases.registry()
+    assert reg["simple-shear"] is simple.SCENE and reg["pure-shear"] is pure.SCENE
 
 
 @pytest.mark.parametrize("kw, name", [
@@ -490,7 +499,7 @@ def test_registered_in_cli():
      "snes_linesearch_type")])
 def test_bad_input(comm, kw, name):
     with pytest.raises(ValueError, match=name):
-        ShearRun(simple_shear.GEOMETRY, ShearConfig(**kw), comm)
+        ShearRun(simple.GEOMETRY, config(**kw), comm)
 
 
 # ---------------------------------------------------------------------------------- studies

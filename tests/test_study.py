@@ -8,7 +8,8 @@ from pathlib import Path
 import pytest
 
 from fabric_dolfinx import study
-from fabric_dolfinx.scenes import registry
+from fabric_dolfinx.cases import registry
+from fabric_dolfinx.study import grids
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -25,7 +26,7 @@ def test_quick_study_has_passing_and_failing_runs_per_scene(tmp_path):
     r = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=600)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     rows = list(csv.DictReader(open(tmp_path / "study.csv")))
-    scenes = [n for n, m in registry().items() if getattr(m, "STUDY", None)]
+    scenes = [n for n in registry() if n in grids.GRIDS]
     assert scenes
     for s in scenes:
         st = {row["status"] for row in rows if row["scene"] == s}
@@ -39,17 +40,26 @@ def test_quick_study_has_passing_and_failing_runs_per_scene(tmp_path):
 
 
 def test_cli_defaults_are_the_cheapest_configuration_meeting_the_goal():
-    """Issue 7: every scene's CLI default is (within 10 % or 0.5 s of timing noise) the cheapest configuration
-    of the committed full sweep (docs/study.csv) that meets the scene's accuracy goal."""
-    import argparse
+    """Every scene's CLI default is (within 10 % or 0.5 s of timing noise) the cheapest
+    configuration of the committed full sweep (docs/study.csv) that meets the scene's accuracy
+    goal."""
     rows = study.read_csv(ROOT / "docs" / "study.csv")
-    for name, mod in registry().items():
-        if not getattr(mod, "STUDY", None):
+    for name, scene in registry().items():
+        if name not in grids.GRIDS:
             continue
-        p = argparse.ArgumentParser()
-        mod.add_arguments(p)
-        defaults = vars(p.parse_args([]))
-        ex = mod.STUDY.get("never_default", ())        # e.g. the quarter model: never a default
+        defaults = scene.config.cli_defaults()
+        ex = grids.GRIDS[name].never_default        # e.g. the quarter model: never a default
         assert study.cheapest_meeting_goal(rows, name, exclude=ex), name
         assert study.default_matches(rows, name, defaults, exclude=ex) is not None, (
             name, [r["options"] for r in study.cheapest_meeting_goal(rows, name, exclude=ex)])
+
+
+def test_every_grid_configuration_is_a_valid_config():
+    """The sweep checks each configuration through the scene's config before any run."""
+    scenes = registry()
+    for name, grid in grids.GRIDS.items():
+        for level in ("quick", "full"):
+            study.check_grid(scenes[name], grid, level)
+    bad = grids.Grid(goal=1.0, error="", quick=[{"n": 0}], full=[], metric=None)
+    with pytest.raises(ValueError, match="n must be an integer"):
+        study.check_grid(scenes["uniaxial-stretch"], bad, "quick")

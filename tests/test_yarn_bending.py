@@ -1,4 +1,4 @@
-"""In-plane yarn bending (fabric_dolfinx.yarn_bending): the hinge energy against closed forms.
+"""In-plane yarn bending (fabric_dolfinx.energies): the kink energy against closed forms.
 
 References written here:
 - A yarn family bent into concentric arcs: the map (x, y) -> (R + y)·(sin(x/R), cos(x/R)) − R·e_y
@@ -20,10 +20,11 @@ import ufl
 import dolfinx
 from mpi4py import MPI
 
-from fabric_dolfinx import compat, meshing, params as P, yarn_bending
+from fabric_dolfinx import compat, energies, meshes, params as P
 from fabric_dolfinx.material import FabricMaterial
-from fabric_dolfinx.scenes import simple_shear
-from fabric_dolfinx.scenes.shear_common import ShearConfig, ShearRun
+from fabric_dolfinx.cases.shear import simple
+from fabric_dolfinx.cases.shear.config import ShearConfig
+from fabric_dolfinx.cases.shear.run import ShearRun
 
 L = 0.2            # sheet side [m]
 B = 0.1            # bending rigidity [N·m]
@@ -31,7 +32,7 @@ E1, E2 = ufl.as_vector((1.0, 0.0)), ufl.as_vector((0.0, 1.0))
 
 
 def sheet(comm, n, cell="quadrilateral"):
-    return meshing.square_sheet(comm, side_m=L, n=n, cell=cell, ghost_mode="shared_facet").mesh
+    return meshes.square_sheet(comm, side_m=L, n=n, cell=cell, ghost_mode="shared_facet").mesh
 
 
 def displacement(mesh, fn):
@@ -54,7 +55,7 @@ def test_arcs_on_aligned_quads_closed_form(comm, n):
     R = 0.5                                   # curvature κ = 2 /m of the warp lines
     mesh = sheet(comm, n)
     u = displacement(mesh, arc_map(R))
-    E = assemble(mesh, yarn_bending.energy(u, (E1, E2), B))
+    E = assemble(mesh, energies.yarn_bending_energy(u, (E1, E2), B))
     h = L / n
     exact = n * (n - 1) * B * (1.0 - math.cos(h / R))
     assert E == pytest.approx(exact, rel=1e-10)
@@ -69,7 +70,7 @@ def test_straight_yarns_store_nothing(comm):
     Q = np.array([[c, -s], [s, c]])
     for M in (G, Q):
         u = displacement(mesh, lambda x, y, M=M: M @ np.vstack([x, y]) + 0.01)
-        assert abs(assemble(mesh, yarn_bending.energy(u, (E1, E2), B))) <= 1e-14
+        assert abs(assemble(mesh, energies.yarn_bending_energy(u, (E1, E2), B))) <= 1e-14
 
 
 def test_triangles_match_a_numpy_sum(comm):
@@ -79,7 +80,7 @@ def test_triangles_match_a_numpy_sum(comm):
     mesh = sheet(comm, n, cell="triangle")
     phi = arc_map(R)
     u = displacement(mesh, phi)
-    E = assemble(mesh, yarn_bending.energy(u, (E1, E2), B))
+    E = assemble(mesh, energies.yarn_bending_energy(u, (E1, E2), B))
     # independent: cells, their F and areas; facets shared by two cells
     x = mesh.geometry.x[:, :2]
     cells = compat.mesh_geometry_dofmap(mesh)
@@ -145,7 +146,8 @@ def test_material_adds_the_bending_work(comm):
     plain = FabricMaterial(mesh, P.table1_shear(), u)
     bent = FabricMaterial(mesh, P.table1_shear(), u, yarn_bending_Nm=B)
     diff = dolfinx.fem.petsc.assemble_vector(compat.form(bent.internal_work(v) - plain.internal_work(v)))
-    ref = dolfinx.fem.petsc.assemble_vector(compat.form(ufl.derivative(bent.bending, u, v)))
+    bending = sum(bent.facet_energies)                  # the in-plane yarn bending only
+    ref = dolfinx.fem.petsc.assemble_vector(compat.form(ufl.derivative(bending, u, v)))
     for b in (diff, ref):
         b.assemble()
     assert ref.norm() > 0.0
@@ -156,7 +158,7 @@ def test_material_adds_the_bending_work(comm):
 def _run(comm, **kw):
     cfg = ShearConfig(n=12, angle_deg=60.0, checkpoints_deg=(70.0,), steps=5,
                       yarn_bending_Nm=B, **kw)
-    run = ShearRun(simple_shear.GEOMETRY, cfg, comm)
+    run = ShearRun(simple.GEOMETRY, cfg, comm)
     run.solve()
     return run
 
@@ -197,7 +199,7 @@ def test_fine_mesh_passes_with_bending(comm):
     (docs/shear.md); with B = 0.1 N·m it reaches 45° and the centre is within 0.2° of it."""
     cfg = ShearConfig(n=80, angle_deg=45.0, checkpoints_deg=(80.0, 70.0, 60.0, 50.0),
                       yarn_bending_Nm=B)
-    run = ShearRun(simple_shear.GEOMETRY, cfg, comm)
+    run = ShearRun(simple.GEOMETRY, cfg, comm)
     run.solve()
     assert run.steps[-1]["trellis_angle_deg"] == pytest.approx(45.0)
     assert abs(run.steps[-1]["centre_yarn_angle_deg"] - 45.0) < 0.2

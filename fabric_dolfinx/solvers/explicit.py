@@ -14,13 +14,9 @@ Stable step: Δt_est = 2/√(ω_m² + k/m), ω_m = 2·max_e c_e/h_e over the cel
 k_e the current membrane stiffness [N/m] of cell e (a callable the caller gives: the solver knows
 nothing of fabrics), h_e the smallest altitude of the current triangle, k/m the contact penalty
 frequency (2·k/m when a tool such as a blank holder squeezes the sheet against another).
-A bending rigidity B [N·m] (``bending_rigidity_Nm``, the hinge of fabric_dolfinx.sheet) adds
-C_B·B/(ρ·h_e⁴) to each cell's ω²: the largest eigenvalue of M⁻¹K_b of the hinge on a flat
-structured grid is 16.1–16.2·B/(ρ·h⁴) (h the smallest altitude; measured, n = 6 and 12), and
-C_B = 18 keeps a margin (tested). It matters on fine meshes: at the drape's default mesh and
-the shell's B = 0.4 N·m it is 0.5 % of ω_m², at 0.6 mm cells a third. The yarns' in-plane
-bending (sheet.in_plane_yarn_bending_energy) has 8.05·B/(ρ·h⁴) (measured, tested), so a caller
-with both passes their sum.
+A bending term of rigidity B [N·m] (``bending_rigidity_Nm``) adds C_B·B/(ρ·h_e⁴) to each cell's
+ω², with C_B (``bending_frequency_factor``) the bound of that energy's frequencies that its
+caller gives (fabric_dolfinx.energies measures and tests it for the facet energies).
 Δt = dt_factor·Δt_est, re-estimated every ``dt_update_every`` steps.
 
 Contact candidates: a tool whose gap is bounded by the motion (``RigidTool.gap_bounded_by_motion``:
@@ -57,10 +53,8 @@ from mpi4py import MPI
 
 from .. import compat
 from .. import tools as T
-from ..params import check_positive
+from ..checks import positive as check_positive
 
-#: C_B of the hinge bending's frequency bound ω_b² ≤ C_B·B/(ρ·h⁴) (module docstring)
-BENDING_FREQUENCY_FACTOR = 18.0
 
 class ExplicitInstability(RuntimeError):
     """The explicit integration blew up (energy growth or non-finite values)."""
@@ -126,7 +120,9 @@ class ExplicitDynamics:
         form="incremental"), committed once per step after the internal force.
     areal_density_kg_per_m2 : ρ [kg/m²] > 0; mass_scaling ≥ 1 multiplies it (Δt grows as √).
     cell_stiffness : callable -> (n_owned_cells,) current membrane stiffness [N/m] for Δt.
-    bending_rigidity_Nm : B [N·m] ≥ 0 of a hinge bending term in the internal force, for Δt only.
+    bending_rigidity_Nm : B [N·m] ≥ 0 of a bending term in the internal force, for Δt only, and
+        bending_frequency_factor : C_B of its frequency bound ω² ≤ C_B·B/(ρ·h⁴) (the energy's
+        own: e.g. energies.HINGE_FREQUENCY_FACTOR).
     tools : sequence of ToolContact. penalty_factor : contact penalty k = factor·m·ω_m² (> 0).
     slip_velocity_m_per_s : friction regularisation speed ε [m/s].
     damping_per_s : mass-proportional damping c [1/s]. gravity_m_per_s2 : (3,) [m/s²].
@@ -143,7 +139,7 @@ class ExplicitDynamics:
                  damping_per_s=0.0, gravity_m_per_s2=(0.0, 0.0, -9.81), mass_scaling=1.0,
                  fixed=(), dt_factor=0.9, dt_update_every=100, check_every=10,
                  reference_speed_m_per_s=1.0, min_dt_ratio=0.1, contact_margin_m=None,
-                 bending_rigidity_Nm=0.0):
+                 bending_rigidity_Nm=0.0, bending_frequency_factor=0.0):
         self.u = u
         V = u.function_space
         self.V = V
@@ -171,6 +167,11 @@ class ExplicitDynamics:
         self.tools = list(tools)
         self.cell_stiffness = cell_stiffness
         self.bending = check_positive("bending_rigidity_Nm", bending_rigidity_Nm, allow_zero=True)
+        self.bending_factor = check_positive("bending_frequency_factor", bending_frequency_factor,
+                                             allow_zero=True)
+        if self.bending > 0 and self.bending_factor == 0:
+            raise ValueError("bending_rigidity_Nm > 0 needs bending_frequency_factor > 0 (the "
+                             "bound C_B of the bending term's frequencies, from its energy)")
 
         self.bs = V.dofmap.index_map_bs
         self.n_own = V.dofmap.index_map.size_local
@@ -266,7 +267,7 @@ class ExplicitDynamics:
         with np.errstate(divide="ignore", invalid="ignore"):
             om2_e = 4.0 * np.maximum(k, 0.0) / (rho * h ** 2)
             if self.bending > 0:
-                om2_e = om2_e + BENDING_FREQUENCY_FACTOR * self.bending / (rho * h ** 4)
+                om2_e = om2_e + self.bending_factor * self.bending / (rho * h ** 4)
             om = np.sqrt(om2_e)
         om_loc = float(np.max(om)) if om.size else 0.0
         if not math.isfinite(om_loc):

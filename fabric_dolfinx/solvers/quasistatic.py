@@ -16,7 +16,7 @@ import ufl
 import dolfinx.fem.petsc
 from petsc4py import PETSc
 
-from .. import compat
+from .. import checks, compat
 
 _REASONS = {}
 for _name, _val in vars(PETSc.SNES.ConvergedReason).items():
@@ -28,6 +28,12 @@ _PREFIXES = itertools.count()
 #: linear solvers a scene can ask for: "ldlt" (MUMPS LDLᵀ when the tangent is symmetric — the
 #: total form — else LU) or "lu"
 LINEAR_SOLVERS = ("ldlt", "lu")
+
+
+def symmetric_solve(linear_solver: str, material) -> bool:
+    """SNESProblem's ``symmetric``: "ldlt" asked for and the material's tangent symmetric."""
+    checks.choice("linear_solver", linear_solver, LINEAR_SOLVERS)
+    return linear_solver == "ldlt" and bool(getattr(material, "tangent_is_symmetric", False))
 
 
 def reason_text(reason: int) -> str:
@@ -55,13 +61,7 @@ class NewtonResult:
 
 
 def _check(name, value, lo, hi, lo_closed=True, hi_closed=False):
-    ok = isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool) \
-        and math.isfinite(value) and (lo <= value if lo_closed else lo < value) \
-        and (value <= hi if hi_closed else value < hi)
-    if not ok:
-        raise ValueError(f"{name} must be in {'[' if lo_closed else '('}{lo}, {hi}"
-                         f"{']' if hi_closed else ')'}, got {value!r}")
-    return value
+    return checks.number(name, value, lo, hi, lo_open=not lo_closed, hi_open=not hi_closed)
 
 
 class SNESProblem:
@@ -92,8 +92,7 @@ class SNESProblem:
         _check("rtol", rtol, 0.0, 1.0)
         _check("rtol_abs", rtol_abs, 0.0, 1.0)
         _check("stol", stol, 0.0, 1.0)
-        if isinstance(max_it, bool) or not isinstance(max_it, (int, np.integer)) or max_it < 1:
-            raise ValueError(f"max_it must be an integer in [1, inf), got {max_it!r}")
+        checks.integer("max_it", max_it, 1)
         if pre_assemble is not None and not callable(pre_assemble):
             raise ValueError("pre_assemble must be None or a callable(u)")
         self.u = u
@@ -115,8 +114,7 @@ class SNESProblem:
         self.prefix = prefix or f"fdx_snes{next(_PREFIXES)}_"
         opts = {"snes_type": "newtonls", "snes_linesearch_type": "basic",
                 "ksp_type": "preonly", "pc_type": "lu"}
-        if symmetric not in (True, False):
-            raise ValueError(f"symmetric must be True or False, got {symmetric!r}")
+        checks.boolean("symmetric", symmetric)
         if PETSc.Sys.hasExternalPackage("mumps"):
             opts["pc_factor_mat_solver_type"] = "mumps"
             if symmetric:
@@ -240,10 +238,8 @@ def solve_load_path(problem, set_load, t_end, dt0, *, t0: float = 0.0, dt_min=No
     _check("grow", grow, 1.0, math.inf)
     _check("cut", cut, 0.0, 1.0, lo_closed=False)
     for name, v in (("max_cutbacks", max_cutbacks), ("easy_iterations", easy_iterations),
-                    ("stall_cutbacks", 0 if stall_cutbacks is None else stall_cutbacks)):
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
-            extra = " or None" if name == "stall_cutbacks" else ""
-            raise ValueError(f"{name} must be an integer in [0, inf){extra}, got {v!r}")
+                    ("stall_cutbacks (or None)", 0 if stall_cutbacks is None else stall_cutbacks)):
+        checks.integer(name, v, 0)
     _check("stall_fraction", stall_fraction, 0.0, 1.0, lo_closed=False, hi_closed=True)
     say = (lambda s: None) if (quiet or problem.comm.rank != 0 or log is None) else log
 
@@ -306,4 +302,28 @@ def solve_load_path(problem, set_load, t_end, dt0, *, t0: float = 0.0, dt_min=No
                 history=history)
         say(f"step {step + 1:4d}  t={t + dt_try:.6g}  dt={dt_try:.3g}  failed ({res.reason}, "
             f"{res.iterations} its): cut back to dt={dt:.3g}")
+    return history
+
+
+def solve_with_stops(problem, set_load, stops, dt0, *, t0: float = 0.0, next_dt=None,
+                     on_stop=None, **kwargs):
+    """:func:`solve_load_path` through each load level of ``stops`` in turn, landing on each one
+    exactly; returns the whole history.
+
+    stops : increasing load levels > t0 (the last is the end of the path). next_dt(history, dt)
+    -> the first step of the next segment from the segment just solved (default: dt unchanged).
+    on_stop(t) runs after each stop is reached. kwargs go to solve_load_path (SolverFailure
+    propagates, the history of the converged steps in it)."""
+    stops = [float(s) for s in stops]
+    if not stops or any(b <= a for a, b in zip([float(t0)] + stops, stops)):
+        raise ValueError(f"stops must be increasing load levels > t0 = {t0}, got {stops!r}")
+    history, t, dt = [], float(t0), dt0
+    for stop in stops:
+        hist = solve_load_path(problem, set_load, stop, dt, t0=t, **kwargs)
+        history += hist
+        t = stop
+        if next_dt is not None and hist:
+            dt = next_dt(hist, dt)
+        if on_stop is not None:
+            on_stop(stop)
     return history

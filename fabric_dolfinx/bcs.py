@@ -1,5 +1,4 @@
-"""Pieces several scenes share: boundary conditions by tag, reaction forces, XDMF output, the
-linear-solver choice."""
+"""Boundary conditions by tag, component or point, and the reaction force on a tagged edge."""
 from __future__ import annotations
 
 import numpy as np
@@ -7,20 +6,7 @@ import ufl
 import dolfinx
 from mpi4py import MPI
 
-from .. import compat
-from ..solvers import LINEAR_SOLVERS
-
-
-def add_linear_solver_argument(p):
-    """The implicit scenes' ``--linear-solver`` option."""
-    p.add_argument("--linear-solver", choices=LINEAR_SOLVERS, default="ldlt",
-                   help="ldlt (default): MUMPS LDLᵀ for the symmetric tangent of the total form, "
-                        "LU for the other forms and laws; lu: LU always")
-
-
-def symmetric_solve(linear_solver: str, material) -> bool:
-    """SNESProblem's ``symmetric``: "ldlt" asked for and the material's tangent symmetric."""
-    return linear_solver == "ldlt" and bool(getattr(material, "tangent_is_symmetric", False))
+from . import compat
 
 
 def facet_dofs(V, facet_tags, tag: int, component=None):

@@ -1,128 +1,15 @@
-"""Speed versus accuracy: sweep scenes over configurations, record cost and error, chart them.
-
-Each scene module may define ``STUDY = {"goal": float, "error": str, "full": [...], "quick": [...],
-"never_default": [...]}`` (the last optional: option dicts that are shown but may not be the
-scene's default, e.g. a quarter model or a 3D embedding of an in-plane scene)
-where ``full``/``quick`` are lists of option dicts for the scene's CLI (e.g.
-``{"n": 20, "cell": "triangle"}``) and ``metrics(results) -> (error, status)`` reads one run's
-results.json: ``error`` against the scene's reference (closed form, kinematic curve, paper),
-``status`` "ok" or a failure kind (FAILURE_KINDS). Every run is a separate process
-(``python -m fabric_dolfinx run``) so wall time and peak memory are the run's own; a finished
-point (its key already in the CSV) is not run again.
-"""
+"""The study's charts and tables: error against wall time with the Pareto front, stability maps,
+and the cheapest configuration meeting each scene's goal."""
 from __future__ import annotations
 
 import csv
 import json
-import os
-import subprocess
-import sys
-import time
 from pathlib import Path
 
-FAILURE_KINDS = {"diverged": "x", "locked": "s", "hourglass": "D", "dt_exceeded": "^",
-                 "energy_blowup": "v", "dt_collapsed": "<", "penetration": "X", "inaccurate": "P",
-                 "error": "*"}
+from .sweep import FAILURE_KINDS
+
 #: statuses whose error still counts for the Pareto front (the others failed in another way)
 FRONT_STATUSES = ("ok", "inaccurate")
-FIELDS = ["scene", "key", "options", "ranks", "status", "error", "goal", "wall_time_s",
-          "peak_memory_MB", "iterations_or_steps", "out"]
-
-
-def option_args(opts: dict) -> list:
-    args = []
-    for k, v in sorted(opts.items()):
-        flag = "--" + k.replace("_", "-")
-        if v is True:
-            args.append(flag)
-        elif v is False or v is None:
-            continue
-        else:
-            args += [flag, str(v)]
-    return args
-
-
-def run_key(scene: str, opts: dict, ranks: int) -> str:
-    body = ",".join(f"{k}={v}" for k, v in sorted(opts.items()))
-    return f"{scene}[{body}]@{ranks}"
-
-
-def _run_one(scene, opts, ranks, out: Path, timeout_s: float):
-    cmd = [sys.executable, "-m", "fabric_dolfinx", "run", scene, "--out", str(out), "--quiet",
-           *option_args(opts)]
-    if ranks > 1:
-        mpiexec = os.environ.get("MPIEXEC", "mpirun")
-        cmd = [mpiexec, "-n", str(ranks)] + (["--oversubscribe"] if "mpirun" in mpiexec else []) + cmd
-    t0 = time.perf_counter()
-    with open(out / "log.txt", "w") as logf:
-        proc = subprocess.Popen(cmd, stdout=logf, stderr=subprocess.STDOUT)
-        rc, ru = None, None
-        while rc is None:
-            pid, status, ru_ = os.wait4(proc.pid, os.WNOHANG)
-            if pid:
-                rc, ru = os.waitstatus_to_exitcode(status), ru_
-                proc.returncode = rc
-            elif time.perf_counter() - t0 > timeout_s:
-                proc.kill()
-                logf.write("\n[study] timeout\n")
-            else:
-                time.sleep(0.05)
-    wall = time.perf_counter() - t0
-    peak = ru.ru_maxrss / 1024.0 if ru is not None else float("nan")   # MB (Linux: kB)
-    return rc, wall, peak
-
-
-def sweep(scenes: dict, out_dir: Path, level: str = "quick", ranks: int = 1,
-          timeout_s: float = 600.0, log=print) -> Path:
-    """Run the ``level`` ("quick"/"full") configurations of every scene in ``scenes`` (name ->
-    module with STUDY); append to out_dir/study.csv; return its path."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    csv_path = out_dir / "study.csv"
-    done = set()
-    if csv_path.exists():
-        with open(csv_path) as f:
-            done = {row["key"] for row in csv.DictReader(f)}
-    new = not csv_path.exists()
-    with open(csv_path, "a", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
-        if new:
-            w.writeheader()
-        for name, mod in scenes.items():
-            st = getattr(mod, "STUDY", None)
-            if not st:
-                continue
-            for opts in st[level]:
-                key = run_key(name, opts, ranks)
-                if key in done:
-                    log(f"[study] skip (done) {key}")
-                    continue
-                out = out_dir / "runs" / key.replace("/", "_")
-                out.mkdir(parents=True, exist_ok=True)
-                rc, wall, peak = _run_one(name, opts, ranks, out, timeout_s)
-                res_file = out / "results.json"
-                if rc == 0 and res_file.exists():
-                    res = json.loads(res_file.read_text())
-                    error, status = mod.metrics(res)
-                    its = res.get("newton_iterations_total", res.get("steps_total", ""))
-                    if status == "ok" and error is not None and error > st["goal"]:
-                        status = "inaccurate"
-                else:
-                    text = (out / "log.txt").read_text()
-                    status = "diverged" if ("SolverFailure" in text or "did not converge" in text
-                                            or "gave up" in text) else "error"
-                    for kind in ("dt_exceeded", "energy_blowup", "dt_collapsed"):
-                        if kind in text:
-                            status = kind
-                    error, its = None, ""
-                row = {"scene": name, "key": key, "options": json.dumps(opts), "ranks": ranks,
-                       "status": status, "error": "" if error is None else f"{error:.6g}",
-                       "goal": st["goal"], "wall_time_s": f"{wall:.3f}",
-                       "peak_memory_MB": f"{peak:.1f}", "iterations_or_steps": its,
-                       "out": str(out)}
-                w.writerow(row)
-                f.flush()
-                log(f"[study] {key}: {status}, error {row['error'] or '-'}, {wall:.1f} s")
-    return csv_path
 
 
 def read_csv(path: Path) -> list:
@@ -143,7 +30,7 @@ def pareto(points):
 
 def charts(csv_path: Path, out_dir: Path) -> list:
     """Per scene: error vs wall time (log–log, Pareto front marked) and a stability map."""
-    from .post import plt as _plt
+    from ..post import plt as _plt
     plt = _plt()
     rows = read_csv(csv_path)
     files = []

@@ -3,7 +3,7 @@
 Supports (the paper's): left edge held in x and free in y, lower-left corner fixed. Load: a
 uniform shear traction p [N/m, per reference length] along +y on the right edge (dead load),
 force-controlled as in the paper, or displacement-controlled through the work-conjugate
-displacement Δ = (1/L)·∫_right u_y ds (the mean lift of the right edge, see shear_common).
+displacement Δ = (1/L)·∫_right u_y ds (the mean lift of the right edge, see cases/shear/run.py).
 
 With inextensible yarns the sheet is a trellis of the horizontal (warp) yarns: the weft stays
 vertical, the warp turns by φ, the yarn angle is θ = 90° − φ, the sheet a parallelogram, and the
@@ -13,9 +13,11 @@ changes the length of the left edge.
 """
 from __future__ import annotations
 
-from .. import params as P
-from .common import facet_dofs, fix_component, point_dofs
-from .shear_common import ShearGeometry, add_common_arguments, run_scene
+from ... import params as P
+from ...bcs import facet_dofs, fix_component, point_dofs
+from .. import Scene
+from .config import ShearConfig
+from .run import ShearGeometry, run as _run
 
 NAME = "simple-shear"
 SUMMARY = "square sheet sheared on its right edge (Figs. 5–6): non-orthogonal vs orthotropic"
@@ -35,12 +37,9 @@ GEOMETRY = ShearGeometry(
                 "right edge; Δ = mean u_y of the right edge")
 
 
-def add_arguments(parser):
-    add_common_arguments(parser)
+def run(cfg: ShearConfig, out, log) -> dict:
+    """The scene's run (:func:`fabric_dolfinx.cases.shear.run.run` on :data:`GEOMETRY`)."""
+    return _run(GEOMETRY, cfg, out, log)
 
 
-def run(args, out, log):
-    return run_scene(GEOMETRY, args, out, log)
-
-
-from .shear_common import STUDY, study_metrics as metrics  # noqa: E402,F401  (speed/accuracy study)
+SCENE = Scene(NAME, SUMMARY, ShearConfig, run, __doc__)

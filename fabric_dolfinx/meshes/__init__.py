@@ -1,6 +1,6 @@
-"""Specimen meshes from the gmsh definitions in the top-level ``meshes/`` folder.
+"""Specimen meshes: gmsh definitions as modules of this package, built and distributed by dolfinx.
 
-Each ``meshes/<name>.py`` defines ``DEFAULTS``, ``TAGS`` (name -> integer physical tag),
+Each module ``fabric_dolfinx.meshes.<name>`` defines ``DEFAULTS``, ``TAGS`` (name -> integer physical tag),
 ``GDIM``, ``validate(**params)`` and ``build(model, **params) -> info``, and optionally
 ``GHOST_MODE`` ("shared_facet" when interior-facet integrals are used on the mesh). :func:`specimen_mesh`
 validates the parameters on every rank, builds the gmsh model on rank 0 only and distributes it
@@ -9,14 +9,18 @@ with dolfinx (collective).
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
-from pathlib import Path
+import sys
 
 from mpi4py import MPI
 
-from . import compat
+from .. import compat
+# imported here, before the functions of the same name below: importing a submodule later
+# (load_module) would rebind meshes.square_sheet / meshes.bias_specimen to the module
+from . import bias_specimen as _bias_specimen, drape_blank as _drape_blank  # noqa: F401,E402
+from . import square_sheet as _square_sheet  # noqa: F401,E402
 
-MESHES_DIR = Path(__file__).resolve().parent.parent / "meshes"
+#: the specimen modules of this package
+SPECIMENS = ("square_sheet", "bias_specimen", "drape_blank")
 
 
 @dataclasses.dataclass
@@ -34,24 +38,20 @@ class SpecimenMesh:
 
 
 def available() -> list:
-    """Names of the specimen modules in ``meshes/``."""
-    return sorted(p.stem for p in MESHES_DIR.glob("*.py") if not p.stem.startswith("_"))
+    """Names of the specimen modules."""
+    return sorted(SPECIMENS)
 
 
 def load_module(name: str):
-    """Import ``meshes/<name>.py`` by file path."""
-    if name not in available():
+    """The specimen module ``name``."""
+    if name not in SPECIMENS:
         raise ValueError(f"specimen must be one of {available()}, got {name!r}")
-    path = MESHES_DIR / f"{name}.py"
-    spec = importlib.util.spec_from_file_location(f"fabric_dolfinx_meshes_{name}", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return sys.modules[f"{__name__}.{name}"]
 
 
 def specimen_mesh(name: str, comm=MPI.COMM_WORLD, rank: int = 0, gdim: int = None,
                   ghost_mode: str = None, **params) -> SpecimenMesh:
-    """Build specimen ``name`` (a module of ``meshes/``) with ``params`` (SI); collective on ``comm``.
+    """Build specimen ``name`` (a module of this package) with ``params`` (SI); collective on ``comm``.
 
     gdim: geometric dimension of the mesh (default the module's ``GDIM``); 3 embeds a planar
     specimen in 3D as a surface mesh (z = 0), for the surface form of the law. ghost_mode:
@@ -86,10 +86,10 @@ def specimen_mesh(name: str, comm=MPI.COMM_WORLD, rank: int = 0, gdim: int = Non
 
 
 def square_sheet(comm=MPI.COMM_WORLD, **params) -> SpecimenMesh:
-    """The shear-case square sheet (see ``meshes/square_sheet.py``)."""
+    """The shear-case square sheet (see :mod:`fabric_dolfinx.meshes.square_sheet`)."""
     return specimen_mesh("square_sheet", comm, **params)
 
 
 def bias_specimen(comm=MPI.COMM_WORLD, **params) -> SpecimenMesh:
-    """The bias-extension specimen (see ``meshes/bias_specimen.py``)."""
+    """The bias-extension specimen (see :mod:`fabric_dolfinx.meshes.bias_specimen`)."""
     return specimen_mesh("bias_specimen", comm, **params)

@@ -2,7 +2,7 @@
 
 Load (the paper's): shear tractions p [N/m, per reference length, dead] on all four sides,
 +y on the right, +x on the top, −y on the left, −x on the bottom; force- or
-displacement-controlled (conjugate displacement Δ = ∫ t̂·u ds / (2L), see shear_common).
+displacement-controlled (conjugate displacement Δ = ∫ t̂·u ds / (2L), see cases/shear/run.py).
 
 Supports. The paper fixes the lower-left node only; the loads are self-equilibrated, so a rigid
 rotation about that node stays free (at the undeformed state the dead loads do no work on it at
@@ -22,9 +22,12 @@ Orthotropic reference: E11 = 19 GPa, E22 = 79 MPa, ν = 0.1, G = 0.01 MPa — th
 """
 from __future__ import annotations
 
-from .. import params as P
-from .common import fix_component, point_dofs
-from .shear_common import ShearGeometry, add_common_arguments, rotation, run_scene
+from ... import params as P
+from ...bcs import fix_component, point_dofs
+from .. import Scene
+from .config import ShearConfig
+from .measures import rotation
+from .run import ShearGeometry, run as _run
 
 NAME = "pure-shear"
 SUMMARY = "square sheet with shear forces on all four sides (Figs. 8–11): non-orthogonal vs orthotropic"
@@ -51,12 +54,9 @@ GEOMETRY = ShearGeometry(
                 "traction p on all four edges; Δ = ∫ t̂·u ds / (2L)")
 
 
-def add_arguments(parser):
-    add_common_arguments(parser)
+def run(cfg: ShearConfig, out, log) -> dict:
+    """The scene's run (:func:`fabric_dolfinx.cases.shear.run.run` on :data:`GEOMETRY`)."""
+    return _run(GEOMETRY, cfg, out, log)
 
 
-def run(args, out, log):
-    return run_scene(GEOMETRY, args, out, log)
-
-
-from .shear_common import STUDY, study_metrics as metrics  # noqa: E402,F401  (speed/accuracy study)
+SCENE = Scene(NAME, SUMMARY, ShearConfig, run, __doc__)

@@ -35,6 +35,9 @@ import math
 
 import numpy as np
 
+from .. import checks
+from ._common import physical_groups, with_defaults
+
 DEFAULTS = {"width_m": 0.2032, "length_m": 0.4064, "yarn_angle_deg": 45.0,
             "mesh_kind": "aligned", "h_m": 0.0064, "quarter": False, "diagonal": "right"}
 CELL_TAGS = {"specimen": 1}
@@ -49,15 +52,7 @@ _MAX_CELLS = 2_000_000
 
 
 def _number(p, name, lo, hi, lo_open=True):
-    v = p[name]
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        x = math.nan
-    ok = (lo < x if lo_open else lo <= x) and x < hi
-    if isinstance(v, bool) or not ok:
-        raise ValueError(f"{name} must be in {'(' if lo_open else '['}{lo}, {hi}), got {v!r}")
-    return x
+    return checks.number(name, p[name], lo, hi, lo_open=lo_open, hi_open=True)
 
 
 def _lattice(W, H, theta, h):
@@ -82,21 +77,14 @@ def _lattice(W, H, theta, h):
 
 def validate(**params) -> dict:
     """Complete ``params`` with DEFAULTS and check them; ValueError naming the bad parameter."""
-    unknown = set(params) - set(DEFAULTS)
-    if unknown:
-        raise ValueError(f"bias_specimen: unknown parameter(s) {sorted(unknown)}; "
-                         f"allowed: {sorted(DEFAULTS)}")
-    p = {**DEFAULTS, **params}
+    p = with_defaults("bias_specimen", params, DEFAULTS)
     W = _number(p, "width_m", 0.0, 1e3)
     H = _number(p, "length_m", 0.0, 1e3)
     th = _number(p, "yarn_angle_deg", 0.0, 90.0)
     h = _number(p, "h_m", 0.0, 1e3)
-    if p["mesh_kind"] not in MESH_KINDS:
-        raise ValueError(f"mesh_kind must be one of {MESH_KINDS}, got {p['mesh_kind']!r}")
-    if p["quarter"] not in (True, False):
-        raise ValueError(f"quarter must be True or False, got {p['quarter']!r}")
-    if p["diagonal"] not in _DIAGONALS:
-        raise ValueError(f"diagonal must be one of {tuple(_DIAGONALS)}, got {p['diagonal']!r}")
+    checks.choice("mesh_kind", p["mesh_kind"], MESH_KINDS)
+    checks.boolean("quarter", p["quarter"])
+    checks.choice("diagonal", p["diagonal"], tuple(_DIAGONALS))
     if h > 0.5 * min(W, H):
         raise ValueError(f"h_m must be in (0, {0.5 * min(W, H)}] m (half the smaller side), got {h!r}")
     if W * H / h ** 2 > _MAX_CELLS:
@@ -147,11 +135,8 @@ def _build_geo(model, p):
         model.mesh.setTransfiniteSurface(surf, _DIAGONALS[p["diagonal"]], pts)
         if p["mesh_kind"] == "axis-quad":
             model.mesh.setRecombine(2, surf)
-    model.addPhysicalGroup(2, [surf], CELL_TAGS["specimen"])
-    model.setPhysicalName(2, CELL_TAGS["specimen"], "specimen")
-    for name, c in zip(_edge_names(p), curves):
-        model.addPhysicalGroup(1, [c], FACET_TAGS[name])
-        model.setPhysicalName(1, FACET_TAGS[name], name)
+    physical_groups(model, 2, CELL_TAGS, {"specimen": surf})
+    physical_groups(model, 1, FACET_TAGS, dict(zip(_edge_names(p), curves)))
     model.mesh.generate(2)
     return surf, {}
 
@@ -217,11 +202,8 @@ def _build_aligned(model, p):
     for pt, nd in zip(pts, corner_ids):
         model.mesh.addElementsByType(pt, 15, [tag], [nd])
         tag += 1
-    model.addPhysicalGroup(2, [surf], CELL_TAGS["specimen"])
-    model.setPhysicalName(2, CELL_TAGS["specimen"], "specimen")
-    for name, c in zip(_edge_names(p), curves):
-        model.addPhysicalGroup(1, [c], FACET_TAGS[name])
-        model.setPhysicalName(1, FACET_TAGS[name], name)
+    physical_groups(model, 2, CELL_TAGS, {"specimen": surf})
+    physical_groups(model, 1, FACET_TAGS, dict(zip(_edge_names(p), curves)))
     return surf, {"lattice_MN": (M, N), "mesh_yarn_angle_deg": math.degrees(ang),
                   "mesh_edge_m": edge, "yarn_directions": [(math.sin(ang), math.cos(ang)),
                                                            (-math.sin(ang), math.cos(ang))]}

@@ -18,7 +18,9 @@ symmetry), "edge_x" = 3 (x = L, free), "edge_y" = 4 (y = L, free).
 from __future__ import annotations
 
 import math
-import operator
+
+from .. import checks
+from ._common import physical_groups, structured_square, with_defaults
 
 DEFAULTS = {"side_m": 0.32, "n": 25, "height_m": 0.097 + 0.29e-3}
 CELL_TAGS = {"sheet": 1}
@@ -32,25 +34,11 @@ _MAX_N = 1000
 
 def validate(**params) -> dict:
     """Complete ``params`` with DEFAULTS and check them; ValueError naming the bad parameter."""
-    unknown = set(params) - set(DEFAULTS)
-    if unknown:
-        raise ValueError(f"drape_blank: unknown parameter(s) {sorted(unknown)}; allowed: {sorted(DEFAULTS)}")
-    p = {**DEFAULTS, **params}
+    p = with_defaults("drape_blank", params, DEFAULTS)
     out = {}
     for name, lo, hi in (("side_m", 0.0, 10.0), ("height_m", -10.0, 10.0)):
-        try:
-            v = float(p[name])
-        except (TypeError, ValueError):
-            raise ValueError(f"{name} must be a number in ({lo}, {hi}] m, got {p[name]!r}") from None
-        if not (math.isfinite(v) and lo < v <= hi):
-            raise ValueError(f"{name} must be in ({lo}, {hi}] m, got {p[name]!r}")
-        out[name] = v
-    try:
-        n = -1 if isinstance(p["n"], bool) else operator.index(p["n"])
-    except TypeError:
-        n = -1
-    if not (1 <= n <= _MAX_N):
-        raise ValueError(f"n must be an integer in [1, {_MAX_N}], got {p['n']!r}")
+        out[name] = checks.number(name, p[name], lo, hi, lo_open=True, unit="m")
+    n = checks.integer("n", p["n"], 1, _MAX_N)
     out["n"] = n
     return out
 
@@ -59,21 +47,10 @@ def build(model, **params) -> dict:
     """Add the quarter blank's geometry, structured mesh and physical groups to ``model``."""
     p = validate(**params)
     L, n, z = 0.5 * p["side_m"], p["n"], p["height_m"]
-    g = model.geo
-    corners = [(0.0, 0.0), (L, 0.0), (L, L), (0.0, L)]
-    pts = [g.addPoint(x, y, z) for x, y in corners]
-    sym_y, edge_x, edge_y, sym_x = (g.addLine(pts[i], pts[(i + 1) % 4]) for i in range(4))
-    loop = g.addCurveLoop([sym_y, edge_x, edge_y, sym_x])
-    surf = g.addPlaneSurface([loop])
-    g.synchronize()
-    for c in (sym_y, edge_x, edge_y, sym_x):
-        model.mesh.setTransfiniteCurve(c, n + 1)
-    model.mesh.setTransfiniteSurface(surf, "Right", pts)
-    model.addPhysicalGroup(2, [surf], CELL_TAGS["sheet"])
-    model.setPhysicalName(2, CELL_TAGS["sheet"], "sheet")
-    for name, curve in (("sym_x", sym_x), ("sym_y", sym_y), ("edge_x", edge_x), ("edge_y", edge_y)):
-        model.addPhysicalGroup(1, [curve], FACET_TAGS[name])
-        model.setPhysicalName(1, FACET_TAGS[name], name)
+    _, (sym_y, edge_x, edge_y, sym_x), surf = structured_square(model, L, n, z, "Right")
+    physical_groups(model, 2, CELL_TAGS, {"sheet": surf})
+    physical_groups(model, 1, FACET_TAGS, {"sym_x": sym_x, "sym_y": sym_y, "edge_x": edge_x,
+                                           "edge_y": edge_y})
     model.mesh.generate(2)
     return {"specimen": "drape_blank", "params": p, "gdim": GDIM, "num_cells": 2 * n * n,
             "quarter_side_m": L, "element_size_m": L / n, "area_m2": L * L}

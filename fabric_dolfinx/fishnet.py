@@ -1,4 +1,4 @@
-"""Kinematic (fishnet, pin-jointed net) drape of a square blank on a dome on a flat base.
+"""Fishnet (kinematic, pin-jointed net) drape of a square blank on a dome on a flat base.
 
 The net has straight bars of length h (the net spacing) between nodes; the bars are the yarn
 segments and the nodes the crossovers, free to rotate (no shear stiffness). Two generators — the
@@ -22,19 +22,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-#: The paper's mould (after Mohammed, Lekakou & Bader 2000): hemisphere radius [m].
-DOME_RADIUS_M = 0.097
-BLANK_SIDE_M = 0.32
+from . import checks
 
 
 def _check(name, value, lo, hi):
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number in ({lo}, {hi}] m, got {value!r}") from None
-    if not (math.isfinite(v) and lo < v <= hi):
-        raise ValueError(f"{name} must be in ({lo}, {hi}] m, got {value!r}")
-    return v
+    return checks.number(name, value, lo, hi, lo_open=True, unit="m")
 
 
 @dataclass
@@ -211,8 +203,8 @@ def _new_nodes(A, B, C, h, R, tol):
     return out
 
 
-def fishnet_drape(side_m: float = BLANK_SIDE_M, spacing_m: float = 0.00625,
-                  dome_radius_m: float = DOME_RADIUS_M, tol: float = 1e-12) -> FishnetDrape:
+def fishnet_drape(side_m: float, spacing_m: float, dome_radius_m: float,
+                  tol: float = 1e-12) -> FishnetDrape:
     """Pin-jointed net of a square blank (yarns along its edges, centred on the apex) on the dome.
 
     side_m : blank side [m] in (0, 10]; spacing_m : net bar length h [m] in (0, side_m/2];
@@ -253,6 +245,6 @@ def fishnet_drape(side_m: float = BLANK_SIDE_M, spacing_m: float = 0.00625,
     return FishnetDrape(P, ref, h, R, n, time.perf_counter() - t0)
 
 
-def surface_residual(points: np.ndarray, R: float = DOME_RADIUS_M) -> np.ndarray:
+def surface_residual(points: np.ndarray, R: float) -> np.ndarray:
     """Signed distance [m] of ``points`` (..., 3) to the dome-on-base surface (> 0 outside)."""
     return np.minimum(np.linalg.norm(points, axis=-1) - R, points[..., 2])

@@ -6,9 +6,15 @@ import time
 import numpy as np
 import pytest
 
-from fabric_dolfinx.kinematic import fishnet_drape, surface_residual
+from fabric_dolfinx.fishnet import fishnet_drape as _fishnet_drape, surface_residual
 
-R = 0.097
+R = 0.097            # the paper's dome [m]
+SIDE = 0.32          # and blank [m]
+
+
+def fishnet_drape(**kw):
+    """The paper's blank on the paper's dome, with the given changes."""
+    return _fishnet_drape(**{"side_m": SIDE, "spacing_m": 0.00625, "dome_radius_m": R, **kw})
 
 
 def chebyshev_equator_angle(R, n=400, L=0.12):
