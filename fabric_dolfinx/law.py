@@ -17,7 +17,8 @@ import math
 import ufl
 
 from . import checks
-from .params import FabricParams, JammingLaw, UserShearYarn, OrthotropicParams
+from .params import (FabricParams, JammingLaw, UserShearYarn, OrthotropicParams,
+                     TabulatedShearLaw, hermite)
 
 
 # ----------------------------------------------------------------------------- small helpers
@@ -102,10 +103,45 @@ class Kinematics:
 
 
 # ------------------------------------------------------------------------------ yarn forces
+def _select(x, bounds, values):
+    """values[i] where bounds[i] <= x < bounds[i + 1] (values[0] below, values[-1] above): one
+    UFL expression of nested conditionals."""
+    out = values[-1]
+    for b, v in zip(reversed(bounds[1:len(values)]), reversed(values[:-1])):
+        out = ufl.conditional(ufl.lt(x, b), v, out)
+    return out
+
+
+def tabulated_perp_force(eps, law: TabulatedShearLaw):
+    """T⊥(ε⊥) [N] of a :class:`~fabric_dolfinx.params.TabulatedShearLaw` as one UFL expression:
+    T⊥ = −F_sh(γ)·|ã0|/tan γ with γ = acos(exp ε⊥) and F_sh the PCHIP in γ between the knots,
+    the cubic Hermite in ε⊥ from T⊥(0) = 0 below the first knot, linear in ε⊥ beyond (C¹)."""
+    ek, T, dT = law.perp_knots()
+    gk, f, m = law.gamma_rad, law.forces, law.slopes
+    E0 = law.rigidity_N
+    c = ufl.exp(ufl.min_value(eps, ek[0]))            # cos γ, kept <= cos γ_0 (no acos'(1))
+    g = ufl.acos(c)
+    h = [float(gk[i + 1] - gk[i]) for i in range(len(gk) - 1)]
+    lo = [float(x) for x in gk[:-1]]
+    sel = [_select(g, lo, [float(v[i]) for i in range(len(h))]) for v in (
+        gk, f, f[1:], m, m[1:])]
+    hs = _select(g, lo, h)
+    F = hermite((g - sel[0]) / hs, sel[1], sel[2], sel[3], sel[4], hs)
+    table = -law.warp_spacing_m * F * c / ufl.sqrt(1.0 - c * c)
+    first = hermite(eps / float(ek[0]), 0.0, float(T[0]), E0, float(dT[0]), float(ek[0]))
+    beyond = float(T[-1]) + float(dT[-1]) * (eps - float(ek[-1]))
+    return ufl.conditional(ufl.ge(eps, 0.0), E0 * eps, ufl.conditional(
+        ufl.ge(eps, float(ek[0])), first, ufl.conditional(ufl.lt(eps, float(ek[-1])), beyond,
+                                                          table)))
+
+
 def shear_yarn_force(eps, shear_yarn):
-    """T_⊥(ε_⊥) [N] = ∫ Ẽb dε_⊥ for a constant, a JammingLaw or a UserShearYarn."""
+    """T_⊥(ε_⊥) [N] = ∫ Ẽb dε_⊥ for a constant, a JammingLaw, a UserShearYarn or a
+    TabulatedShearLaw."""
     if isinstance(shear_yarn, UserShearYarn):
         return shear_yarn.force_N(eps)
+    if isinstance(shear_yarn, TabulatedShearLaw):
+        return tabulated_perp_force(eps, shear_yarn)
     if isinstance(shear_yarn, JammingLaw):
         E1, E2, ej = shear_yarn.before_N, shear_yarn.after_N, shear_yarn.jamming_strain
         w = shear_yarn.transition_strain
@@ -119,9 +155,9 @@ def shear_yarn_force(eps, shear_yarn):
 
 def shear_yarn_rigidity(eps, shear_yarn):
     """Tangent Ẽb(ε_⊥) = dT_⊥/dε_⊥ [N]."""
-    if isinstance(shear_yarn, UserShearYarn):
+    if isinstance(shear_yarn, (UserShearYarn, TabulatedShearLaw)):
         e = ufl.variable(eps)
-        return ufl.diff(shear_yarn.force_N(e), e)
+        return ufl.diff(shear_yarn_force(e, shear_yarn), e)
     if isinstance(shear_yarn, JammingLaw):
         E1, E2, ej = shear_yarn.before_N, shear_yarn.after_N, shear_yarn.jamming_strain
         w = shear_yarn.transition_strain
@@ -148,8 +184,9 @@ def shear_yarn_potential(eps, shear_yarn):
         lo = (E1 * _psi(ej) + (E1 - E2) * ej * (ufl.exp(eps) - math.exp(ej))
               + E2 * ((eps - 1.0) * ufl.exp(eps) - (ej - 1.0) * math.exp(ej)))
         return ufl.conditional(ufl.lt(eps, ej), lo, E1 * _psi(eps))
-    if isinstance(shear_yarn, UserShearYarn):
-        raise ValueError("shear_yarn_potential: no closed form for a UserShearYarn")
+    if isinstance(shear_yarn, (UserShearYarn, TabulatedShearLaw)):
+        raise ValueError(f"shear_yarn_potential: no closed form for a "
+                         f"{type(shear_yarn).__name__}")
     return float(shear_yarn) * _psi(eps)
 
 

@@ -96,7 +96,191 @@ class UserShearYarn:
         check_positive("UserShearYarn.rigidity_N", self.rigidity_N)
 
 
-ShearYarn = Union[float, JammingLaw, UserShearYarn]
+def pchip_slopes(x, y) -> np.ndarray:
+    """Fritsch–Carlson (PCHIP) knot slopes dy/dx of a monotone cubic Hermite through (x, y):
+    the weighted harmonic mean of the neighbouring secants inside (0 at a local extremum or a
+    flat secant), the shape-preserving three-point formula at the two ends."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    h = np.diff(x)
+    d = np.diff(y) / h
+    m = np.zeros_like(y)
+    w1, w2 = 2.0 * h[1:] + h[:-1], h[1:] + 2.0 * h[:-1]
+    same = (np.sign(d[1:]) == np.sign(d[:-1])) & (d[1:] != 0.0) & (d[:-1] != 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inner = (w1 + w2) / (w1 / d[:-1] + w2 / d[1:])
+    m[1:-1] = np.where(same, inner, 0.0)
+
+    def edge(h0, h1, d0, d1):
+        e = ((2.0 * h0 + h1) * d0 - h0 * d1) / (h0 + h1)
+        if np.sign(e) != np.sign(d0):
+            return 0.0
+        if np.sign(d0) != np.sign(d1) and abs(e) > 3.0 * abs(d0):
+            return 3.0 * d0
+        return e
+    m[0] = edge(h[0], h[1], d[0], d[1])
+    m[-1] = edge(h[-1], h[-2], d[-1], d[-2])
+    return m
+
+
+def hermite(t, y0, y1, m0, m1, h):
+    """Cubic Hermite on one interval, t in [0, 1] (numpy or UFL); slopes m per unit of x, h the
+    interval's length."""
+    t2, t3 = t * t, t * t * t
+    return ((2 * t3 - 3 * t2 + 1) * y0 + (t3 - 2 * t2 + t) * h * m0
+            + (-2 * t3 + 3 * t2) * y1 + (t3 - t2) * h * m1)
+
+
+@dataclass(frozen=True)
+class TabulatedShearLaw:
+    """A measured shear response: the normalised shear force F_sh(γ) [N/m] (the benchmark's
+    quantity, Cao et al., Composites Part A 39 (2008)) at knots of the shear angle γ [deg].
+
+    F_sh is the shear torque per reference area over cos γ: a picture frame of side L pulled by F
+    along its diagonal has F_sh = F / (2·L·cos(45° − γ/2)). Between the knots F_sh is the monotone
+    cubic Hermite with PCHIP (Fritsch–Carlson) slopes in γ [rad]: C¹, and monotone because the
+    forces are.
+
+    The law enters the model as the fictitious yarn's force T⊥(ε⊥) [N]. For a pin-jointed trellis
+    with inextensible yarns (yarn angle θ = 90° − γ, ε⊥ = ln sin θ = ln cos γ) the stored energy
+    per reference area has dW/dθ = T⊥·cos θ/|ã0| (W = (1/A0)∫T⊥ dℓ⊥, ℓ⊥ = ℓ⊥0·sin θ,
+    A0 = |ã0|·ℓ⊥0), so the torque per area is dW/dγ = −T⊥·sin γ/|ã0| and
+    F_sh = (dW/dγ)/cos γ = −T⊥·tan γ/|ã0|, i.e.
+
+        T⊥(ε⊥) = −F_sh(γ)·|ã0| / tan γ,   γ = acos(exp ε⊥)   (T⊥ < 0: the warp spacing shrinks).
+
+    |ã0| is ``warp_spacing_m`` (the FabricParams' warp vector must have that length). As γ → 0
+    T⊥ tends to −|ã0|·dF_sh/dγ(0), not 0: a smooth T⊥(ε⊥) with T⊥(0) = 0 gives F_sh = O(γ³). So
+    below the first knot γ_0 > 0, T⊥ is the cubic Hermite in ε⊥ from T⊥(0) = 0 with the secant
+    slope T⊥(ε_0)/ε_0 (``rigidity_N``) to the table's value and slope at ε_0 (C¹); above ε⊥ = 0
+    (the warp spacing grows: no trellis) and beyond the last knot T⊥ is linear in ε⊥ with the end
+    slopes. Reproduced exactly in a trellis of orthogonal reference yarns (θ0 = 90°).
+    T⊥ itself need not be monotone in ε⊥ (a fabric stiff at small shear); F_sh(γ) is.
+    """
+    shear_angle_deg: tuple
+    shear_force_N_per_m: tuple
+    warp_spacing_m: float
+    name: str = "tabulated"
+
+    MIN_KNOTS = 10
+
+    def __post_init__(self):
+        g = np.asarray(self.shear_angle_deg, dtype=float).ravel() if _numeric(
+            self.shear_angle_deg) else None
+        f = np.asarray(self.shear_force_N_per_m, dtype=float).ravel() if _numeric(
+            self.shear_force_N_per_m) else None
+        if g is None or f is None:
+            raise ValueError("TabulatedShearLaw.shear_angle_deg and shear_force_N_per_m must be "
+                             "sequences of numbers")
+        if len(g) != len(f):
+            raise ValueError(f"TabulatedShearLaw: {len(g)} shear angles but {len(f)} forces")
+        checks.integer("TabulatedShearLaw knots (number of)", len(g), self.MIN_KNOTS, 10_000)
+        for k, (gk, fk) in enumerate(zip(g, f)):
+            checks.number(f"TabulatedShearLaw.shear_angle_deg[{k}]", float(gk), 0.0, 90.0,
+                          lo_open=True, hi_open=True, unit="deg")
+            checks.positive(f"TabulatedShearLaw.shear_force_N_per_m[{k}]", float(fk),
+                            unit="N/m")
+        k = np.flatnonzero(np.diff(g) <= 0.0)
+        if k.size:
+            raise ValueError(f"TabulatedShearLaw.shear_angle_deg must increase, got "
+                             f"{g[k[0]]:g} then {g[k[0] + 1]:g} deg at knots {k[0]}, {k[0] + 1}")
+        k = np.flatnonzero(np.diff(f) < 0.0)
+        if k.size:
+            raise ValueError(f"TabulatedShearLaw.shear_force_N_per_m must not decrease, got "
+                             f"{f[k[0]]:g} then {f[k[0] + 1]:g} N/m at knots {k[0]}, {k[0] + 1}")
+        check_positive("TabulatedShearLaw.warp_spacing_m", self.warp_spacing_m)
+        object.__setattr__(self, "shear_angle_deg", tuple(float(x) for x in g))
+        object.__setattr__(self, "shear_force_N_per_m", tuple(float(x) for x in f))
+        object.__setattr__(self, "warp_spacing_m", float(self.warp_spacing_m))
+
+    # ------------------------------------------------------------------ the table and its knots
+    @property
+    def gamma_rad(self) -> np.ndarray:
+        return np.radians(np.asarray(self.shear_angle_deg))
+
+    @property
+    def forces(self) -> np.ndarray:
+        return np.asarray(self.shear_force_N_per_m)
+
+    @property
+    def slopes(self) -> np.ndarray:
+        """PCHIP slopes dF_sh/dγ [N/m per rad] at the knots."""
+        return pchip_slopes(self.gamma_rad, self.forces)
+
+    def perp_knots(self):
+        """(ε_k, T⊥_k [N], dT⊥/dε⊥_k [N]) at the knots (ε_k = ln cos γ_k, decreasing)."""
+        g, f, m, s = self.gamma_rad, self.forces, self.slopes, self.warp_spacing_m
+        t = np.tan(g)
+        T = -s * f / t
+        dT_dg = -s * (m / t - f / np.sin(g) ** 2)
+        return np.log(np.cos(g)), T, dT_dg / (-t)          # dε/dγ = −tan γ
+
+    @property
+    def rigidity_N(self) -> float:
+        """Ẽb at ε⊥ = 0 [N]: the secant T⊥(ε_0)/ε_0 of the first knot."""
+        e, T, _ = self.perp_knots()
+        return float(T[0] / e[0])
+
+    # ---------------------------------------------------------------------- numpy evaluation
+    def shear_force(self, gamma_deg) -> np.ndarray:
+        """F_sh(γ) [N/m] of the model (numpy): the PCHIP inside the table, −T⊥·tan γ/|ã0| below
+        the first knot and beyond the last."""
+        g = np.radians(np.asarray(gamma_deg, dtype=float))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = -self.perp_force(np.log(np.cos(g))) * np.tan(g) / self.warp_spacing_m
+        gk, f, m = self.gamma_rad, self.forces, self.slopes
+        inside = (g >= gk[0]) & (g <= gk[-1])
+        i = np.clip(np.searchsorted(gk, g[inside], side="right") - 1, 0, len(gk) - 2)
+        h = gk[i + 1] - gk[i]
+        out[inside] = hermite((g[inside] - gk[i]) / h, f[i], f[i + 1], m[i], m[i + 1], h)
+        return np.where(g == 0.0, 0.0, out)
+
+    def perp_force(self, eps) -> np.ndarray:
+        """T⊥(ε⊥) [N] (numpy), the same function as the UFL of :func:`law.shear_yarn_force`."""
+        e = np.asarray(eps, dtype=float)
+        ek, T, dT = self.perp_knots()
+        E0 = self.rigidity_N
+        out = np.empty_like(e)
+        pos = e >= 0.0
+        out[pos] = E0 * e[pos]
+        first = (e < 0.0) & (e >= ek[0])
+        out[first] = hermite(e[first] / ek[0], 0.0, T[0], E0, dT[0], ek[0])
+        last = e < ek[-1]
+        out[last] = T[-1] + dT[-1] * (e[last] - ek[-1])
+        mid = (e < ek[0]) & ~last
+        g = np.arccos(np.exp(e[mid]))
+        gk, f, m = self.gamma_rad, self.forces, self.slopes
+        i = np.clip(np.searchsorted(gk, g, side="right") - 1, 0, len(gk) - 2)
+        h = gk[i + 1] - gk[i]
+        F = hermite((g - gk[i]) / h, f[i], f[i + 1], m[i], m[i + 1], h)
+        out[mid] = -self.warp_spacing_m * F / np.tan(g)
+        return out
+
+    # -------------------------------------------------------------------------------- files
+    def as_dict(self) -> dict:
+        return {"kind": "tabulated", "name": self.name,
+                "shear_angle_deg": list(self.shear_angle_deg),
+                "shear_force_N_per_m": list(self.shear_force_N_per_m),
+                "warp_spacing_m": self.warp_spacing_m, "rigidity_N": self.rigidity_N}
+
+    @classmethod
+    def from_dict(cls, d: dict, where: str = "shear law") -> "TabulatedShearLaw":
+        try:
+            return cls(tuple(d["shear_angle_deg"]), tuple(d["shear_force_N_per_m"]),
+                       d["warp_spacing_m"], str(d.get("name", "tabulated")))
+        except (KeyError, TypeError) as exc:
+            raise ValueError(f"{where}: needs shear_angle_deg, shear_force_N_per_m and "
+                             f"warp_spacing_m ({exc!r})") from None
+
+
+def _numeric(v) -> bool:
+    try:
+        a = np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        return False
+    return a.ndim == 1
+
+
+ShearYarn = Union[float, JammingLaw, UserShearYarn, TabulatedShearLaw]
 
 RESIN_FORMS = ("printed", "incompressible")
 
@@ -106,8 +290,8 @@ class FabricParams:
     """Material data of the non-orthogonal law (Yu et al. 2002).
 
     warp_rigidity_N, weft_rigidity_N : Ẽa = Eα·Aα, Ẽg = Eγ·Aγ, per yarn [N], > 0.
-    shear_yarn : Ẽb [N] of the fictitious yarn across the warp: a constant > 0, a JammingLaw, or a
-        UserShearYarn.
+    shear_yarn : Ẽb [N] of the fictitious yarn across the warp: a constant > 0, a JammingLaw, a
+        UserShearYarn or a TabulatedShearLaw (measured F_sh(γ)).
     thickness_m : composite thickness c [m] > 0 (enters stresses, resin and mass, not the
         membrane resultants of the yarns).
     warp0_m, weft0_m : initial unit-cell yarn vectors ã0, b̃0 [m] (2 or 3 components); their
@@ -136,7 +320,7 @@ class FabricParams:
     def __post_init__(self):
         check_positive("warp_rigidity_N (Ẽa)", self.warp_rigidity_N)
         check_positive("weft_rigidity_N (Ẽg)", self.weft_rigidity_N)
-        if not isinstance(self.shear_yarn, (JammingLaw, UserShearYarn)):
+        if not isinstance(self.shear_yarn, (JammingLaw, UserShearYarn, TabulatedShearLaw)):
             check_positive("shear_yarn (Ẽb) [N]", self.shear_yarn)
         check_positive("thickness_m (c)", self.thickness_m)
         check_positive("resin_modulus_Pa (E_M)", self.resin_modulus_Pa, allow_zero=True)
@@ -148,6 +332,11 @@ class FabricParams:
             raise ValueError(f"warp0_m must be a single vector of 2 or 3 components, got shape {a.shape}")
         object.__setattr__(self, "warp0_m", tuple(float(x) for x in a))
         object.__setattr__(self, "weft0_m", tuple(float(x) for x in b))
+        if isinstance(self.shear_yarn, TabulatedShearLaw):
+            la, ls = float(np.linalg.norm(a)), self.shear_yarn.warp_spacing_m
+            if abs(la - ls) > 1e-9 * ls:
+                raise ValueError(f"warp0_m must have the tabulated shear law's warp spacing "
+                                 f"{ls:g} m (T⊥ = −F_sh·|ã0|/tan γ), got length {la:g} m")
 
     def replace(self, **changes) -> "FabricParams":
         """A copy with some fields changed (validated again)."""
@@ -159,7 +348,7 @@ class FabricParams:
         s = self.shear_yarn
         if isinstance(s, JammingLaw):
             return s.before_N
-        if isinstance(s, UserShearYarn):
+        if isinstance(s, (UserShearYarn, TabulatedShearLaw)):
             return s.rigidity_N
         return float(s)
 
@@ -192,6 +381,8 @@ class FabricParams:
                   "jamming_angle_deg": s.jamming_angle_deg, "transition_deg": s.transition_deg}
         elif isinstance(s, UserShearYarn):
             sy = {"kind": "user", "rigidity_N": s.rigidity_N}
+        elif isinstance(s, TabulatedShearLaw):
+            sy = s.as_dict()
         else:
             sy = {"kind": "constant", "rigidity_N": float(s)}
         return {"name": self.name, "warp_rigidity_N": self.warp_rigidity_N,
@@ -300,6 +491,44 @@ def orthotropic_pure_shear(**changes) -> OrthotropicParams:
     """The paper's orthotropic comparison for pure shear: E11 = 19 GPa, E22 = 79 MPa, ν = 0.1, G = 0.01 MPa."""
     p = OrthotropicParams(19e9, 79e6, 0.1, 1.0e4, TABLE1_THICKNESS_M, name="orthotropic-pure-shear")
     return replace(p, **changes) if changes else p
+
+
+def fabric_from_shear_law(d: dict, where: str = "shear law") -> FabricParams:
+    """FabricParams of a fitted shear law's JSON content (``fabric-dolfinx fit``):
+    ``{"law": TabulatedShearLaw.as_dict(), "fabric": {warp_rigidity_N, weft_rigidity_N,
+    thickness_m, warp0_m, weft0_m, areal_density_kg_per_m2, shear_regularisation_N_per_m,
+    name}}``; ValueError naming ``where`` for a missing or bad entry."""
+    if not isinstance(d, dict) or not isinstance(d.get("law"), dict) \
+            or not isinstance(d.get("fabric"), dict):
+        raise ValueError(f"{where}: needs the objects 'law' and 'fabric'")
+    law = TabulatedShearLaw.from_dict(d["law"], where)
+    fab = d["fabric"]
+    keys = ("warp_rigidity_N", "weft_rigidity_N", "thickness_m", "warp0_m", "weft0_m")
+    missing = [k for k in keys if k not in fab]
+    if missing:
+        raise ValueError(f"{where}: fabric needs {', '.join(missing)}")
+    try:
+        return FabricParams(shear_yarn=law, name=str(fab.get("name", law.name)),
+                            areal_density_kg_per_m2=fab.get("areal_density_kg_per_m2", 0.0),
+                            shear_regularisation_N_per_m=fab.get(
+                                "shear_regularisation_N_per_m", 0.0),
+                            **{k: (tuple(fab[k]) if k.endswith("0_m") else fab[k])
+                               for k in keys})
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{where}: {exc}") from None
+
+
+def read_shear_law_file(path) -> FabricParams:
+    """:func:`fabric_from_shear_law` of a JSON file."""
+    import json
+    from pathlib import Path
+    try:
+        d = json.loads(Path(path).read_text())
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read the shear law ({exc.strerror})") from None
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}, line {exc.lineno}: not JSON ({exc.msg})") from None
+    return fabric_from_shear_law(d, str(path))
 
 
 PRESETS = {"table1-shear": table1_shear, "table1-bias": table1_bias, "table2-drape": table2_drape}

@@ -19,7 +19,7 @@ TEST_TIMEOUT="${FDX_TEST_TIMEOUT:-1500}"   # s, per pytest run (a hung MPI run m
 
 APT_PACKAGES=(
   python3-dolfinx python3-gmsh python3-pytest python3-venv python3-matplotlib
-  python3-setuptools python3-wheel openmpi-bin cmake
+  python3-setuptools python3-wheel openmpi-bin cmake python3-scipy
 )
 
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"

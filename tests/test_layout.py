@@ -1,4 +1,4 @@
-"""The package's layout: imports run one way (cli → study → cases → library pieces → law →
+"""The package's layout: imports run one way (cli → study, calibration → cases → library pieces → law →
 params → checks; compat at the bottom), solvers and tools know no fabric, and compat is the only
 module that asks which dolfinx it runs on."""
 import ast
@@ -8,8 +8,9 @@ PKG = Path(__file__).resolve().parents[1] / "fabric_dolfinx"
 
 #: each module's layer (a module may import its own layer or lower ones only; compat is below all)
 LAYERS = {"checks": 0, "params": 1, "law": 2, "quadrature": 2, "energies": 2, "fishnet": 2,
-          "tools": 2, "bcs": 2, "options": 2, "meshes": 2, "material": 3, "solvers": 3,
-          "post": 3, "material_point": 4, "cases": 5, "study": 6, "cli": 7, "__main__": 8,
+          "tools": 2, "bcs": 2, "options": 2, "meshes": 2, "curves": 2, "material": 3, "solvers": 3,
+          "post": 3, "material_point": 4, "cases": 5, "study": 6, "calibration": 6, "cli": 7,
+          "__main__": 8,
           "__init__": 8, "compat": -1}
 FABRIC = {"params", "law", "material", "energies", "material_point", "cases"}
 

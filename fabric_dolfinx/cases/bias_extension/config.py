@@ -2,16 +2,27 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 from ... import checks, material, params as P
 from ...meshes.bias_specimen import MESH_KINDS
 from ...options import Options, option
 from ...solvers import LINEAR_SOLVERS
+from ...solvers.quasistatic import check_petsc_options
 
 EMBEDS = ("plane", "surface")
 #: the elongations the load path lands on exactly unless ``stops`` is given (those below the
 #: final elongation, then the elongation itself)
 DEFAULT_STOPS = (0.05, 0.10, 0.12, 0.15, 0.20, 0.25)
+#: yarn strain past which the results are flagged: glass yarns fail at 2–3 %
+YARN_STRAIN_BOUND = 0.02
+
+
+def _file(text) -> str:
+    """A path given on the command line or from code (checked to be a file in ``check``)."""
+    if not isinstance(text, (str, Path)) or not str(text):
+        raise ValueError(f"a file path is needed, got {text!r}")
+    return str(text)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -46,8 +57,8 @@ class BiasConfig(Options):
     # ---- law
     jamming: bool = option(True, "Ẽb by the jamming law (before_N, after_N about "
                            "jamming_angle_deg); off (--no-jamming): constant Ẽb = before_N")
-    before_N: float = option(15.0, "Ẽb before jamming", unit="N", lo=0.0, lo_open=True)
-    after_N: float = option(2.0e4, "Ẽb after jamming", unit="N", lo=0.0, lo_open=True)
+    before_N: float = option(15.0, "Ẽb before jamming", unit="N", lo=0.0, hi=1e9, lo_open=True)
+    after_N: float = option(2.0e4, "Ẽb after jamming", unit="N", lo=0.0, hi=1e9, lo_open=True)
     jamming_angle_deg: float = option(P.TABLE1_JAMMING_ANGLE_DEG, "jamming yarn angle θ_j "
                                       "(Table 1: asin(5.33/6.40) = 56.4)", unit="deg", lo=0.0,
                                       hi=90.0, lo_open=True, hi_open=True)
@@ -59,11 +70,22 @@ class BiasConfig(Options):
     shear_regularisation_N_per_m: float = option(
         1.0, "G_reg, a first-order shear stiffness for the dry fabric's singular tangent at "
         "orthogonal yarns (at 1 N/m it moves the centre angle by < 1e-3°, the clamp force by 0.3 % "
-        "at 12 % elongation, less later: docs/bias_extension.md)", unit="N/m", lo=0.0)
+        "at 12 % elongation, less later: docs/bias_extension.md)", unit="N/m", lo=0.0, hi=1e9)
+    shear_law: str = option(None, "a fitted shear law (JSON of 'fabric-dolfinx fit'): its F_sh(γ) "
+                            "table replaces the jamming law, its fabric (yarn rigidities, "
+                            "spacing, thickness, G_reg) replaces Table 1's; derived: Table 1",
+                            optional=True, parse=_file)
+    data: str = option(None, "a measured force–displacement curve (CSV: displacement [mm], force "
+                       "[N]) to overlay on the force plot and compare with in results.json",
+                       optional=True, parse=_file)
+    yarn_strain_bound: float = option(YARN_STRAIN_BOUND, "the run is flagged (log warning, "
+                                      "results.json 'validity') once the interior max yarn strain "
+                                      "passes this (glass yarns fail at 2–3 %)", lo=0.0, hi=1.0,
+                                      lo_open=True)
     form: str = option("total", "form of the law (single-frame, for the study, stalls at ~2 % "
                        "elongation)", choices=material.FORMS)
     yarn_bending_Nm: float = option(0.0, "in-plane yarn bending rigidity B (0: none, the law as "
-                                    "published; fabric_dolfinx.energies)", unit="N·m", lo=0.0)
+                                    "published; fabric_dolfinx.energies)", unit="N·m", lo=0.0, hi=1e3)
     # ---- load path
     elongation: float = option(0.25, "final elongation d/H", lo=0.0, hi=0.5, lo_open=True)
     stops: tuple = option(None, "elongations landed on exactly, increasing, in (0, elongation] "
@@ -96,6 +118,7 @@ class BiasConfig(Options):
                                 choices=LINEAR_SOLVERS)
 
     def check(self):
+        check_petsc_options(self.petsc_options)
         W, H = self.width_m, self.length_m
         checks.number("length_m", H, W, 1e3, lo_open=True, hi_open=True, unit="m")
         checks.number("h_m", self.h_m, 0.0, 0.5 * W, lo_open=True, unit="m")
@@ -106,6 +129,10 @@ class BiasConfig(Options):
                              f"mesh_kind={self.mesh_kind!r}")
         checks.number("centre_radius_m", self.centre_radius_m, 0.0, 0.5 * (H - W),
                       lo_open=True, hi_open=True, unit="m")
+        for name in ("shear_law", "data"):
+            v = getattr(self, name)
+            if v is not None and not Path(v).is_file():
+                raise ValueError(f"{name} must be an existing file, got {v!r}")
         if self.stops is not None:
             st = list(self.stops)
             if any(not (0.0 < s <= self.elongation) for s in st) or st != sorted(set(st)):
@@ -121,7 +148,10 @@ class BiasConfig(Options):
         return tuple(s for s in DEFAULT_STOPS if s < self.elongation) + (self.elongation,)
 
     def fabric(self) -> P.FabricParams:
-        """Table 1 yarns, E_M = 0, Ẽb by the jamming law (or constant), G_reg."""
+        """Table 1 yarns, E_M = 0, Ẽb by the jamming law (or constant), G_reg; or the fabric of
+        ``shear_law`` (its own G_reg)."""
+        if self.shear_law is not None:
+            return P.read_shear_law_file(self.shear_law)
         sy = (P.JammingLaw(self.before_N, self.after_N, self.jamming_angle_deg,
                            self.jamming_transition_deg) if self.jamming else self.before_N)
         return P.table1_bias(shear_yarn=sy,

@@ -47,6 +47,62 @@ def _finite_or_none(x):
     return x if math.isfinite(x) else None
 
 
+# ------------------------------------------------------------- force curve, validity, data
+def force_curve(rows, length_m) -> dict:
+    """The clamp force [N] against the clamp displacement d = e·H [mm] of the converged steps
+    (with the undeformed start)."""
+    return {"displacement_mm": [0.0] + [1000.0 * r["elongation"] * length_m for r in rows],
+            "force_N": [0.0] + [r["clamp_force_N"] for r in rows]}
+
+
+def curve_at(curve, d_mm) -> np.ndarray:
+    """The FE force [N] at displacements d [mm] (monotone cubic through the steps; NaN outside)."""
+    from scipy.interpolate import PchipInterpolator
+    x, y = np.asarray(curve["displacement_mm"]), np.asarray(curve["force_N"])
+    return PchipInterpolator(x, y, extrapolate=False)(np.asarray(d_mm, float))
+
+
+def compare_with_data(curve, d_mm, force_N, source="", lo_mm=5.0) -> dict:
+    """The FE force against a measured curve at its points in [lo_mm, end of the run]:
+    relative differences, their RMS and mean |.|, max |.|."""
+    d, F = np.asarray(d_mm, float), np.asarray(force_N, float)
+    m = (d >= lo_mm) & (d <= curve["displacement_mm"][-1]) & (F > 0)
+    fe = curve_at(curve, d[m])
+    rel = fe / F[m] - 1.0
+    return {"source": str(source), "range_mm": [float(d[m].min()), float(d[m].max())]
+            if m.any() else None, "displacement_mm": d[m].tolist(), "measured_N": F[m].tolist(),
+            "model_N": fe.tolist(), "relative_difference": rel.tolist(),
+            "rms_relative": float(np.sqrt(np.mean(rel ** 2))) if m.any() else None,
+            "mean_abs_relative": float(np.mean(np.abs(rel))) if m.any() else None,
+            "max_abs_relative": float(np.max(np.abs(rel))) if m.any() else None,
+            "definition": f"model/measured - 1 at the measured points with d >= {lo_mm:g} mm "
+                          "up to the end of the run (model interpolated between steps by PCHIP)"}
+
+
+def validity(rows, cfg) -> dict:
+    """Where the model stops being valid: no inter-yarn slip, so past the pin-jointed kinematic
+    limit (the centre's yarns parallel) the elongation is taken by yarn strain; and the yarns
+    themselves fail at 2–3 % strain (``cfg.yarn_strain_bound``, checked on the interior max, away
+    from the clamp corners' singularity)."""
+    lim = kinematic_limit(cfg.length_m, cfg.width_m)
+    past = [r["elongation"] for r in rows if r["elongation"] > lim]
+    over = [r for r in rows if r["max_yarn_strain_interior"] > cfg.yarn_strain_bound]
+    warnings = []
+    if past:
+        warnings.append(f"elongation {past[0]:.4g} (d = {1000 * past[0] * cfg.length_m:.1f} mm) "
+                        f"is past the pin-jointed kinematic limit {lim:.4g}: the model has no "
+                        f"inter-yarn slip, the yarns stretch instead")
+    if over:
+        r = over[0]
+        warnings.append(f"interior yarn strain {r['max_yarn_strain_interior']:.3g} passes the "
+                        f"bound {cfg.yarn_strain_bound:g} at elongation {r['elongation']:.4g} "
+                        f"(glass yarns fail at 2–3 %)")
+    return {"valid": not warnings, "warnings": warnings, "kinematic_limit_elongation": lim,
+            "past_kinematic_limit_from_elongation": past[0] if past else None,
+            "yarn_strain_bound": cfg.yarn_strain_bound,
+            "yarn_strain_bound_passed_from_elongation": over[0]["elongation"] if over else None}
+
+
 # -------------------------------------------------------------------------------- zones
 def zones_by_position(centroids, D) -> np.ndarray:
     """1, 2, 3 (zones I, II, III of the pin-jointed net) from reference centroids (n, 2) [m]:
@@ -82,8 +138,8 @@ def zone_statistics(data, centre_angle_deg, width_m, length_m, quarter) -> dict:
                 "mean_angle_deg": float((area[m] * ang[m]).sum() / a) if a > 0 else None,
                 "min_angle_deg": float(ang[m].min()) if a > 0 else None,
                 "max_angle_deg": float(ang[m].max()) if a > 0 else None}
-    out["pin_jointed_areas_m2"] = {"I": W * W / 2, "II": W * H - W * W / 2 - D * D / 2,
-                                   "III": D * D / 2}
+    a3 = D * D / 2 if D <= W else W * D - W * W / 2      # the centre diamond within the strip
+    out["pin_jointed_areas_m2"] = {"I": W * W / 2, "II": W * H - W * W / 2 - a3, "III": a3}
     out["definition"] = ("by_position: reference pin-jointed zones, I |y| >= |x| + D/2, "
                          "III |x| + |y| < D/2, II the rest; by_angle: shear g = 90 - theta, "
                          "I g < g_c/4, III g > 3 g_c/4, II between, g_c = 90 - centre angle; "

@@ -48,6 +48,30 @@ def plot_curves(rows, cfg, path, title=""):
     plt.close(fig)
 
 
+def plot_force_displacement(curve, path, title="", measured=None, valid=None, length_m=None):
+    """Clamp force [N] against clamp displacement [mm], with a measured curve (d [mm], F [N]) if
+    given and where the run passes the kinematic limit / the yarn-strain bound (``valid``, from
+    measures.validity, with the specimen ``length_m``)."""
+    plt = post.plt()
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    ax.plot(curve["displacement_mm"], curve["force_N"], "o-", ms=3, label="FE")
+    if measured is not None:
+        ax.plot(measured[0], measured[1], "k.", ms=4, label="measured")
+    if valid is not None and length_m is not None:
+        for key, ls, lab in (("past_kinematic_limit_from_elongation", ":", "kinematic limit"),
+                             ("yarn_strain_bound_passed_from_elongation", "--",
+                              "yarn strain bound")):
+            if valid.get(key) is not None:
+                ax.axvline(1000 * valid[key] * length_m, color="r", ls=ls, lw=1, label=lab)
+    ax.set_xlabel("clamp displacement [mm]")
+    ax.set_ylabel("clamp force [N]")
+    ax.legend(fontsize=8)
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def plot_field(data, zones, stats, path, title=""):
     """Plan view of the deformed specimen: the yarn angle field, the zones by reference
     position (the pin-jointed net's) and the zones by angle; ``zones`` = (by position,

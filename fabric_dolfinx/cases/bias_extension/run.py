@@ -10,14 +10,17 @@ import ufl
 import dolfinx
 from mpi4py import MPI
 
-from ... import compat, energies, meshes
+from ... import compat, energies, interrupts, meshes
 from ...bcs import ReactionForce, facet_dofs, fix_component, hold_out_of_plane
+from ...curves import read_curve
 from ...material import FabricMaterial
-from ...solvers import SNESProblem, solve_with_stops, symmetric_solve
+from ...params import JammingLaw
+from ...solvers import SNESProblem, SolverFailure, solve_with_stops, symmetric_solve
 from .config import BiasConfig
-from .measures import (BiasMeasures, kinematic_elongation, kinematic_limit, zone_statistics,
-                       zones_by_angle, zones_by_position)
-from .plots import plot_curves, plot_field
+from .measures import (BiasMeasures, compare_with_data, force_curve, kinematic_elongation,
+                       kinematic_limit, validity, zone_statistics, zones_by_angle,
+                       zones_by_position)
+from .plots import plot_curves, plot_field, plot_force_displacement
 
 
 def next_step(hist, dt) -> float:
@@ -38,10 +41,11 @@ class BiasExtension:
     (see :meth:`measure`); ``cell_data()``/``zone_statistics()`` give the fields and zones.
     """
 
-    def __init__(self, config: BiasConfig = None, comm=MPI.COMM_WORLD):
+    def __init__(self, config: BiasConfig = None, comm=MPI.COMM_WORLD, fabric=None):
         self.cfg = cfg = (config or BiasConfig()).validate()
         self.comm = comm
-        self.fab = cfg.fabric()
+        # ``fabric``: FabricParams replacing the config's (a law fitted in-process)
+        self.fab = cfg.fabric() if fabric is None else fabric
         W, H = cfg.width_m, cfg.length_m
         self.D = H - W
         # meshes.specimen_mesh("bias_specimen", ...) = meshes.bias_specimen(...): the package
@@ -92,7 +96,8 @@ class BiasExtension:
         self._force = ReactionForce(mat, V, ft, top, 1)
         self.measures = BiasMeasures(
             cfg, mat, u, sm.info.get("mesh_edge_m", cfg.h_m), self.clamp_force_N,
-            jamming_strain=self.fab.shear_yarn.jamming_strain if cfg.jamming else None)
+            jamming_strain=(self.fab.shear_yarn.jamming_strain if cfg.jamming and isinstance(
+                self.fab.shear_yarn, JammingLaw) else None))
         self.rows: list = []
         self.history: list = []
         self.num_cells = comm.allreduce(compat.num_owned_cells(mesh), op=MPI.SUM)
@@ -225,16 +230,23 @@ def run(cfg: BiasConfig, out, log=None, comm=MPI.COMM_WORLD) -> dict:
         out.mkdir(parents=True, exist_ok=True)
     comm.barrier()
     say = log or (lambda s: None)
+    measured = read_curve(cfg.data) if cfg.data is not None else None
     case = BiasExtension(cfg, comm)
     say(f"{case.num_cells} cells, {case.num_dofs} dofs, {case.config_dict()['integration']}")
     ms = case.measures
     xf = compat.xdmf_file(comm, out / "fields.xdmf")
     xf.write_mesh(case.mesh)
 
-    def on_stop(e):
+    written = []                             # the elongations of the XDMF's frames
+
+    def write_frame(e):
         case.update_fields()
         for f in (ms.u_out, ms.angle_dg0, ms.strain_dg0, ms.zones_dg0):
             xf.write_function(f, e)
+        written.append(e)
+
+    def on_stop(e):
+        write_frame(e)
         r = case.rows[-1]
         k = r["kinematic_angle_deg"]
         kin = "past the kinematic limit" if k is None else f"pin-jointed {k:.3f}°"
@@ -246,6 +258,14 @@ def run(cfg: BiasConfig, out, log=None, comm=MPI.COMM_WORLD) -> dict:
     try:
         # one line per load step (d/H as the load t), so that long runs show their progress
         rows = case.solve(log=(lambda m: say(f"  {m}")) if log else None, on_stop=on_stop)
+    except (SolverFailure, interrupts.Interrupted) as exc:
+        # the last converged state (the solver put it back) as the XDMF's last frame, and the
+        # rows so far for results.json
+        if case.rows and case.rows[-1]["elongation"] not in written:
+            write_frame(case.rows[-1]["elongation"])
+        exc.results = {"config": case.config_dict(), "steps": case.rows,
+                       "last_good_elongation": case.rows[-1]["elongation"] if case.rows else 0.0}
+        raise
     finally:
         xf.close()
     solve_time = time.perf_counter() - t_solve
@@ -262,9 +282,22 @@ def run(cfg: BiasConfig, out, log=None, comm=MPI.COMM_WORLD) -> dict:
         zones = (case.zones_by_position(data[0]), case.zones_by_angle(data[2], centre))
         plot_field(data, zones, stats, out / "yarn_angle_zones.png", title)
     stats = comm.bcast(stats, root=0)
+    curve = force_curve(rows, cfg.length_m)
+    valid = validity(rows, cfg)
+    for w in valid["warnings"]:
+        say(f"WARNING: {w}")
+    comparison = None
+    if measured is not None:
+        comparison = compare_with_data(curve, *measured, source=cfg.data)
+        say(f"against {cfg.data}: RMS relative difference {comparison['rms_relative']:.4f} over "
+            f"{comparison['range_mm'][0]:.1f}–{comparison['range_mm'][1]:.1f} mm")
+    if comm.rank == 0:
+        plot_force_displacement(curve, out / "force_displacement.png", title, measured,
+                                valid, cfg.length_m)
     its = [r["iterations"] for r in rows]
     at = {f"{100 * s:g}%": case.row_at(s) for s in cfg.load_stops}
     return {"config": case.config_dict(), "steps": rows, "at_stops": at, "zones_final": stats,
+            "force_displacement": curve, "validity": valid, "measured_comparison": comparison,
             "hourglass_ratio": case.hourglass_ratio(),
             "kinematic_limit_elongation": kinematic_limit(cfg.length_m, cfg.width_m),
             "kinematic_jamming_elongation": kinematic_elongation(
@@ -276,4 +309,4 @@ def run(cfg: BiasConfig, out, log=None, comm=MPI.COMM_WORLD) -> dict:
             "cutbacks_total": int(sum(r["cutbacks"] for r in rows)),
             "solve_wall_time_s": solve_time, "wall_time_s": time.perf_counter() - t_start,
             "files": ["results.json", "centre_angle_force_strain.png", "yarn_angle_zones.png",
-                      "fields.xdmf", "fields.h5"]}
+                      "force_displacement.png", "fields.xdmf", "fields.h5"]}
