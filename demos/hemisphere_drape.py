@@ -25,12 +25,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from fabric_dolfinx.cli import main  # noqa: E402
 
-#: the reduced-cost variant of the tests: 8 × 8 squares, a faster tool, more mass scaling, a
-#: 3 mm flange gap (a sheet this coarse wrinkles and would be crushed in the 0.7 mm gap), the
-#: dry fabric's bending (the shell's creases 20 mm cells hard at the rim) and a short hold
-QUICK = ["--n", "8", "--speed", "4", "--ramp", "0.004", "--hold", "0.01", "--mass-scaling", "100",
-         "--damping", "40", "--hold-damping", "40", "--gap", "0.003", "--bending", "dry",
-         "--frames", "4"]
+#: the reduced-cost variant: 8 × 8 squares, a faster tool, more mass scaling, a 3 mm flange gap
+#: (a sheet this coarse wrinkles and would be crushed in the 0.7 mm gap), the dry fabric's
+#: bending (the shell's creases 20 mm cells hard at the rim), no blank holder, and a 50 ms hold
+#: at 3000/s that brings the sheet to rest (K/U ~ 5e-4): 1, 2 and 3 ranks then give the same
+#: drape (equator within 1e-3°). With the holder its force balance, summed in another order on
+#: each rank count, moves this coarse wrinkling sheet by ~0.5° between 1 and 2 ranks.
+QUICK = ["--n", "8", "--speed", "4", "--ramp", "0.004", "--hold", "0.05", "--mass-scaling", "100",
+         "--damping", "40", "--hold-damping", "3000", "--gap", "0.003", "--bending", "dry",
+         "--holder-force", "0", "--frames", "4"]
 
 if __name__ == "__main__":
     argv = sys.argv[1:]

@@ -211,6 +211,17 @@ def cell_dofs(V) -> np.ndarray:
     return np.asarray(dl)
 
 
+def quadrature_degree_of(V):
+    """The degree of V's quadrature element, or None when V is not a quadrature space."""
+    el = V.ufl_element()
+    fam = getattr(el, "family", None)
+    fam = fam() if callable(fam) else fam
+    name = str(fam or getattr(el, "family_name", "") or type(el).__name__).lower()
+    if "quadrature" not in name:
+        return None
+    return element_degree(V)
+
+
 def element_degree(V) -> int:
     """Polynomial degree of the element of V."""
     el = V.ufl_element()

@@ -41,6 +41,12 @@ class _StateMaterial:
     """Committed quadrature state + the compiled trial expressions that replace it on commit."""
 
     def __init__(self, mesh, u, quadrature_degree):
+        if not isinstance(u, dolfinx.fem.Function):
+            raise ValueError(f"u must be a dolfinx Function (the displacement), got "
+                             f"{type(u).__name__}")
+        if u.function_space.mesh is not mesh:
+            raise ValueError("u must live on the material's mesh: its function space is on "
+                             "another mesh")
         self.mesh = mesh
         self.u = u
         V = u.function_space
@@ -183,8 +189,8 @@ class FabricMaterial(_StateMaterial):
         q = self.qmap
         self.warp0 = q.function((gdim,), "warp0")
         self.weft0 = q.function((gdim,), "weft0")
-        a_in = self._pad(params.warp0_m if warp0 is None else warp0, gdim)
-        b_in = self._pad(params.weft0_m if weft0 is None else weft0, gdim)
+        a_in = self._pad(params.warp0_m if warp0 is None else warp0, gdim, "warp0")
+        b_in = self._pad(params.weft0_m if weft0 is None else weft0, gdim, "weft0")
         if (self.yarn_bending_Nm > 0.0 or self.bending_Nm > 0.0) and not (
                 isinstance(a_in, np.ndarray) and isinstance(b_in, np.ndarray)):
             raise ValueError("yarn_bending_Nm > 0 or bending_Nm > 0 needs uniform initial yarn "
@@ -301,16 +307,39 @@ class FabricMaterial(_StateMaterial):
             return q.values(f)
         return evaluate
 
-    @staticmethod
-    def _pad(value, gdim):
+    def _pad(self, value, gdim, name):
+        """A yarn vector as given: a constant (2 components on a 2D mesh; 2 or 3 on a surface,
+        2 padded with z = 0), a UFL expression or a Function on the material's mesh."""
         if isinstance(value, (tuple, list, np.ndarray)):
-            v = np.asarray(value, dtype=float)
-            if v.ndim == 1 and v.size < gdim:
-                v = np.concatenate([v, np.zeros(gdim - v.size)])
-            if v.ndim != 1 or v.size != gdim:
-                raise ValueError(f"yarn vector must have {gdim} components (m), got shape {v.shape}")
-            return v
-        return value
+            try:
+                v = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"{name} must be a vector of {gdim} numbers [m], got {value!r}") from None
+            ok = v.ndim == 1 and (v.size == gdim or (gdim == 3 and v.size == 2))
+            if not ok:
+                raise ValueError(f"{name} must have {gdim} components [m]"
+                                 + (" (or 2, padded with z = 0)" if gdim == 3 else "")
+                                 + f", got shape {v.shape}")
+            if not np.all(np.isfinite(v)):
+                raise ValueError(f"{name} must be finite, got {value!r}")
+            return np.concatenate([v, np.zeros(gdim - v.size)]) if v.size < gdim else v
+        if isinstance(value, ufl.core.expr.Expr):
+            dom = compat.expr_domain(value)
+            if dom is not None and dom is not self.mesh.ufl_domain():
+                raise ValueError(f"{name} must live on the material's mesh: it is defined on "
+                                 "another mesh")
+            if tuple(value.ufl_shape) != (gdim,):
+                raise ValueError(f"{name} must be a vector of {gdim} components, got UFL shape "
+                                 f"{value.ufl_shape}")
+            if isinstance(value, dolfinx.fem.Function):
+                q = compat.quadrature_degree_of(value.function_space)
+                if q is not None and q != self.qmap.degree:
+                    raise ValueError(f"{name} is a quadrature Function of degree {q}; the "
+                                     f"material's quadrature_degree is {self.qmap.degree}: use "
+                                     "the same degree (or a Lagrange/DG Function)")
+            return value
+        raise ValueError(f"{name} must be a vector [m] (numbers, a UFL expression or a Function), "
+                         f"got {type(value).__name__}")
 
     def _validate_vectors(self):
         q = self.qmap

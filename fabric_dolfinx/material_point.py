@@ -17,7 +17,7 @@ import numpy as np
 import dolfinx
 from mpi4py import MPI
 
-from . import compat
+from . import checks, compat
 from .material import FabricMaterial, OrthotropicMaterial
 from .params import FabricParams, OrthotropicParams
 
@@ -37,15 +37,32 @@ class PointResult:
     strain: np.ndarray
 
 
+#: the deformation gradients a path may hold: |F_ij| <= F_MAX, det F in [DET_MIN, DET_MAX]
+#: (beyond them the law's logarithmic strains and their exponentials leave double precision's
+#: useful range: NaN stresses instead of numbers)
+F_MAX, DET_MIN, DET_MAX = 1e3, 1e-6, 1e6
+MAX_PATH_STEPS = 1_000_000
+
+
 def _check_path(F_path):
-    F = np.asarray(F_path, dtype=float)
-    if F.ndim != 3 or F.shape[1:] != (2, 2):
-        raise ValueError(f"F_path must be an array of shape (n, 2, 2), got {F.shape}")
+    try:
+        F = np.asarray(F_path, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError("F_path must be an array of numbers of shape (n, 2, 2)") from None
+    if F.ndim != 3 or F.shape[1:] != (2, 2) or not 1 <= F.shape[0] <= MAX_PATH_STEPS:
+        raise ValueError(f"F_path must be an array of shape (n, 2, 2), n in [1, "
+                         f"{MAX_PATH_STEPS}], got {F.shape}")
     if not np.all(np.isfinite(F)):
         raise ValueError("F_path must be finite")
+    big = np.abs(F).max(axis=(1, 2))
+    if np.any(big > F_MAX):
+        raise ValueError(f"F_path must have |F_ij| <= {F_MAX:g}; step {int(np.argmax(big))} has "
+                         f"{big.max():.3g}")
     det = np.linalg.det(F)
-    if np.any(det <= 0.0):
-        raise ValueError(f"F_path must have det F in (0, inf); step {int(np.argmin(det))} has det {det.min():.3g}")
+    if np.any(det < DET_MIN) or np.any(det > DET_MAX):
+        k = int(np.argmin(det)) if det.min() < DET_MIN else int(np.argmax(det))
+        raise ValueError(f"F_path must have det F in [{DET_MIN:g}, {DET_MAX:g}]; step {k} has "
+                         f"det {det[k]:.3g}")
     return F
 
 
@@ -54,8 +71,7 @@ def drive(params, F_path, form: str = "total", increment: str = "log",
     """Run the law along ``F_path`` (n, 2, 2); ``form`` "total", "incremental", "single-frame"
     or "orthotropic" (then ``orthotropic`` gives its OrthotropicParams, or pass them as params).
     The incremental forms take each row of F_path as one increment."""
-    if form not in MP_FORMS:
-        raise ValueError(f"form must be one of {MP_FORMS}, got {form!r}")
+    checks.choice("form", form, MP_FORMS)
     F = _check_path(F_path)
     if form == "orthotropic":
         q = orthotropic if orthotropic is not None else params
@@ -89,6 +105,10 @@ def drive(params, F_path, form: str = "total", increment: str = "log",
         out[3][k] = vals[3]
         mat.commit()
     sig, warp, weft, strain = out
+    bad = [k for k in range(n) if not (np.all(np.isfinite(sig[k])) and np.all(np.isfinite(strain[k])))]
+    if bad:
+        raise ValueError(f"F_path: the law gives non-finite stress or strain at step {bad[0]} "
+                         "(the state there is beyond what the law can represent)")
     cos = np.sum(warp * weft, axis=1) / (np.linalg.norm(warp, axis=1) * np.linalg.norm(weft, axis=1))
     angle = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
     return PointResult(cauchy=sig, warp=warp, weft=weft, angle=angle, strain=strain)

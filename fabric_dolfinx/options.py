@@ -49,6 +49,10 @@ def option(default, help: str, *, unit: str = "", lo=-math.inf, hi=math.inf, lo_
         kind = "integer"
     else:
         kind = "number"
+    if kind in ("number", "integer", "numbers") and not (math.isfinite(lo) and math.isfinite(hi)):
+        # a value without bounds can exhaust memory or time (a mesh of 1e9 cells, a hold of
+        # 1e300 s): every number a config takes has a finite range
+        raise TypeError(f"option {help!r}: a number needs a finite range, got [{lo}, {hi}]")
     meta = dict(kind=kind, help=help, unit=unit, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open,
                 choices=tuple(choices) if choices is not None else None, optional=optional,
                 parse=parse, flag=flag, cli=cli)

@@ -87,7 +87,8 @@ def gather_rows(comm, arrays, root: int = 0):
 
 
 def write_json(path, data: dict, comm=MPI.COMM_WORLD):
-    """Write results.json on rank 0 (numpy values converted)."""
+    """Write results.json on rank 0 (numpy values converted), atomically (a temporary file
+    renamed)."""
     if comm.rank != 0:
         return
 
@@ -99,14 +100,36 @@ def write_json(path, data: dict, comm=MPI.COMM_WORLD):
         if isinstance(o, Path):
             return str(o)
         raise TypeError(f"not JSON serialisable: {type(o)}")
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w") as f:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "w") as f:                # atomic: a reader sees the old file or the new
         json.dump(data, f, indent=1, default=conv)
+    os.replace(tmp, path)
+
+
+def _git_commit():
+    """The commit of the checkout this package runs from, or None (an installed copy)."""
+    import subprocess
+    here = Path(__file__).resolve().parent
+    if not (here.parent / ".git").exists():
+        return None
+    try:
+        r = subprocess.run(["git", "-C", str(here.parent), "rev-parse", "HEAD"],
+                           capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return (r.stdout.strip() or None) if r.returncode == 0 else None
 
 
 def metadata(comm=MPI.COMM_WORLD) -> dict:
-    """Versions, ranks and date for results.json."""
-    return {"versions": compat.versions(), "mpi_ranks": comm.size,
+    """Versions (fabric_dolfinx's and its git commit when run from a checkout, the FEniCSx
+    stack's), the command line, ranks and date for results.json."""
+    import sys
+    from . import __version__
+    return {"versions": {"fabric_dolfinx": __version__, "git_commit": _git_commit(),
+                         **compat.versions()},
+            "command_line": list(sys.argv), "mpi_ranks": comm.size,
             "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
 
 

@@ -10,15 +10,17 @@ import numpy as np
 import ufl
 import dolfinx
 
-from . import compat
+from . import checks, compat
+
+#: the highest quadrature degree taken (degree 20: 121 points a triangle, 121 a quadrilateral)
+MAX_DEGREE = 20
 
 
 class QuadratureMap:
     """Quadrature data of ``mesh`` at ``degree`` (default scheme, so ``self.dx`` matches)."""
 
     def __init__(self, mesh, degree: int):
-        if int(degree) != degree or degree < 0:
-            raise ValueError(f"quadrature degree must be an integer >= 0, got {degree!r}")
+        checks.integer("quadrature_degree", degree, 0, MAX_DEGREE)
         self.mesh = mesh
         self.degree = int(degree)
         self.points = compat.quadrature_points(mesh, self.degree)

@@ -163,3 +163,50 @@ def test_total_form_tangent_is_symmetric(gdim):
     At.axpy(-1.0, A)
     assert A.norm() > 0.0
     assert At.norm() <= 1e-12 * A.norm()
+
+
+def test_the_material_checks_that_its_inputs_belong_together():
+    """u, warp0/weft0 and the mesh must belong together; a bad yarn vector or quadrature degree
+    is refused with the parameter's name before any form is built."""
+    comm = MPI.COMM_WORLD
+    mesh = _sheet(comm)
+    other = _sheet(comm)
+    V = compat.functionspace(mesh, "Lagrange", 1, (2,))
+    u = dolfinx.fem.Function(V)
+    u_other = dolfinx.fem.Function(compat.functionspace(other, "Lagrange", 1, (2,)))
+    p = params.table1_shear()
+    cases = [(dict(u=u_other), "u must live on the material's mesh"),
+             (dict(warp0=u_other), "warp0 must live on the material's mesh"),
+             (dict(warp0=(0.0064,)), "warp0 must have 2 components"),
+             (dict(weft0="abc"), "weft0 must be a vector"),
+             (dict(warp0=(float("nan"), 0.0)), "warp0 must be finite"),
+             (dict(warp0=0.0064), "warp0 must be a vector"),
+             (dict(quadrature_degree=10 ** 6), r"quadrature_degree must be an integer in \[0, 20\]"),
+             (dict(quadrature_degree=2.0), "quadrature_degree must be an integer"),
+             (dict(warp0=dolfinx.fem.Function(compat.quadrature_space(mesh, 4, (2,)))),
+              "warp0 is a quadrature Function of degree 4")]
+    for kw, msg in cases:
+        uu = kw.pop("u", u)
+        with pytest.raises(ValueError, match=msg):
+            FabricMaterial(mesh, p, uu, **kw)
+    with pytest.raises(ValueError, match="warp_rigidity_N"):
+        params.table1_shear(warp_rigidity_N=True)
+
+
+def test_the_point_driver_refuses_states_beyond_the_law():
+    from fabric_dolfinx import material_point as mp
+    p = params.table1_shear()
+    for F, msg in (([[[1.0, 0.0], [0.0, 1e-300]]], "det F"), ([[[1e200, 0.0], [0.0, 1.0]]], r"\|F_ij\|"),
+                   ([[["a", 0.0], [0.0, 1.0]]], "F_path")):
+        with pytest.raises(ValueError, match=msg):
+            mp.drive(p, F)
+
+
+def test_petsc_options_are_checked_before_a_solver_is_made():
+    from fabric_dolfinx.solvers.quasistatic import check_petsc_options
+    with pytest.raises(ValueError, match="snes_max_it must be an integer in"):
+        check_petsc_options({"snes_max_it": "-5"})
+    with pytest.raises(ValueError, match="snes_rtol must be finite"):
+        check_petsc_options({"snes_rtol": "nan"})
+    assert check_petsc_options((("snes_monitor", None), ("-snes_linesearch_type", "bt"))) == \
+        {"snes_monitor": None, "snes_linesearch_type": "bt"}

@@ -24,7 +24,7 @@ import pytest
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from fabric_dolfinx import cases, compat, params as P
+from fabric_dolfinx import cases, cli, compat, params as P
 from fabric_dolfinx.cases.shear import pure, simple
 from fabric_dolfinx.cases.shear.config import ShearConfig
 from fabric_dolfinx.cases.shear.run import ShearRun, run as run_scene
@@ -209,20 +209,19 @@ def test_orthotropic_force_control_fails_clearly(outdir):
     The run goes to the orthotropic limit load (~16 N/m, the sheet sheared by Δ ≈ 2L) and stops."""
     cfg = _cli_config(law="orthotropic", compare=False, steps=4, max_cutbacks=2, max_it=15)
     out = Path(outdir) / "ortho_force"
-    with pytest.raises(SolverFailure) as info:
-        run_scene(simple.GEOMETRY, cfg, out, lambda msg: None)
-    exc = info.value
-    msg = str(exc)
+    assert cli.run_scene(simple.SCENE, cfg, out, quiet=True) == cli.EXIT_SOLVER_FAILURE == 3
+    MPI.COMM_WORLD.barrier()
+    res = json.loads((out / "results.json").read_text())
+    assert res["status"] == "failed"
+    fail = res["failure"]
+    msg = fail["message"]
     for part in ("simple-shear", "orthotropic", "force control", "no convergence",
                  "Last converged state", "N/m", "orthotropic.xdmf"):
         assert part in msg, part
-    assert exc.last_good_t < 1.0 and exc.reason.startswith("DIVERGED")
-    MPI.COMM_WORLD.barrier()
-    res = json.loads((out / "results.json").read_text())
-    fail = res["failure"]
-    assert fail["message"] == msg and fail["last_good_t"] == exc.last_good_t
+    assert fail["last_good_t"] < 1.0 and fail["reason"].startswith("DIVERGED")
+    assert msg in res["error"]
     steps = res["runs"][0]["steps"]
-    assert steps[-1]["step"] == fail["last_good_step"] and steps[-1]["t"] == exc.last_good_t
+    assert steps[-1]["step"] == fail["last_good_step"] and steps[-1]["t"] == fail["last_good_t"]
     assert 0.0 < steps[-1]["load_N_per_m"] < reference_load("simple", 60.0)
     # the orthotropic limit load, far below the fabric's 130 N/m
     assert 10.0 < steps[-1]["load_N_per_m"] < 20.0

@@ -51,7 +51,7 @@ import ufl
 import dolfinx
 from mpi4py import MPI
 
-from .. import compat
+from .. import compat, interrupts
 from .. import tools as T
 from ..checks import positive as check_positive
 
@@ -487,8 +487,10 @@ class ExplicitDynamics:
         fin = bool(np.isfinite(K)) and bool(np.all(np.isfinite(self.u_own)))
         W = self.acc["tool_work"] + float(np.sum(self.m[:, None] * self.u_own * self.gravity))
         loc = np.array([K if np.isfinite(K) else np.inf, W if np.isfinite(W) else 0.0,
-                        0.0 if fin else 1.0])
-        K, W, bad = self.comm.allreduce(loc, op=MPI.SUM)
+                        0.0 if fin else 1.0, 1.0 if interrupts.pending() else 0.0])
+        K, W, bad, sig = self.comm.allreduce(loc, op=MPI.SUM)
+        if sig:                                  # every rank at this step: all raise here
+            interrupts.check(self.comm, f"at explicit step {self.step_count} (t = {self.t:.6g} s)")
         if bad or not np.isfinite(K):
             self._instability("non-finite displacement or velocity")
         bound = 100.0 * max(abs(W), 0.5 * self.total_mass * self.v_ref ** 2)

@@ -16,7 +16,7 @@ import ufl
 import dolfinx.fem.petsc
 from petsc4py import PETSc
 
-from .. import checks, compat
+from .. import checks, compat, interrupts
 
 _REASONS = {}
 for _name, _val in vars(PETSc.SNES.ConvergedReason).items():
@@ -62,6 +62,54 @@ class NewtonResult:
 
 def _check(name, value, lo, hi, lo_closed=True, hi_closed=False):
     return checks.number(name, value, lo, hi, lo_open=not lo_closed, hi_open=not hi_closed)
+
+
+#: PETSc options whose values are checked before a solver is made: name -> (integer?, lo, hi)
+PETSC_OPTION_RANGES = {
+    "snes_max_it": (True, 1, 100_000), "snes_max_funcs": (True, 1, 10**8),
+    "snes_max_fail": (True, 0, 10**6), "snes_linesearch_max_it": (True, 1, 1000),
+    "ksp_max_it": (True, 1, 10**7), "ksp_gmres_restart": (True, 1, 10**5),
+    "snes_rtol": (False, 0.0, 1.0), "snes_stol": (False, 0.0, 1.0),
+    "snes_atol": (False, 0.0, 1e30), "ksp_rtol": (False, 0.0, 1.0),
+    "ksp_atol": (False, 0.0, 1e30), "ksp_divtol": (False, 1.0, 1e300),
+    "snes_linesearch_damping": (False, 0.0, 10.0),
+}
+
+
+def check_petsc_options(options) -> dict:
+    """The options as a dict {name: value} (names without a leading '-'), each value None, a
+    bool, a number or text; ValueError naming the option when a value is not finite or, for the
+    options of PETSC_OPTION_RANGES, not a number in its range."""
+    if options is None:
+        return {}
+    try:
+        items = dict(options).items()
+    except (TypeError, ValueError):
+        raise ValueError(f"petsc_options must be a dict or (name, value) pairs, got {options!r}") from None
+    out = {}
+    for k, v in items:
+        name = str(k).lstrip("-")
+        if not name or not name.replace("_", "").isalnum():
+            raise ValueError(f"PETSc option name must be letters, digits and '_', got {k!r}")
+        if v is not None and not isinstance(v, (bool, int, float, str)):
+            raise ValueError(f"PETSc option {name}: value must be text or a number, got {v!r}")
+        text = "" if v is None else str(v).strip()
+        try:
+            num = float(text)
+        except ValueError:
+            num = None
+        if num is not None and not math.isfinite(num):
+            raise ValueError(f"PETSc option {name} must be finite, got {v!r}")
+        rng = PETSC_OPTION_RANGES.get(name)
+        if rng is not None:
+            integer, lo, hi = rng
+            if num is None or (integer and num != int(num)):
+                raise ValueError(f"PETSc option {name} must be {'an integer' if integer else 'a number'} "
+                                 f"in [{lo:g}, {hi:g}], got {v!r}")
+            (checks.integer if integer else checks.number)(f"PETSc option {name}",
+                                                            int(num) if integer else num, lo, hi)
+        out[name] = v
+    return out
 
 
 class SNESProblem:
@@ -122,8 +170,8 @@ class SNESProblem:
                 opts["mat_mumps_icntl_24"] = 1      # null-pivot detection (see the docstring)
         elif self.comm.size > 1 and PETSc.Sys.hasExternalPackage("superlu_dist"):
             opts["pc_factor_mat_solver_type"] = "superlu_dist"
-        for k, v in (petsc_options or {}).items():
-            opts[str(k).lstrip("-")] = v
+        for k, v in check_petsc_options(petsc_options).items():
+            opts[k] = v
         snes = PETSc.SNES().create(self.comm)
         snes.setOptionsPrefix(self.prefix)
         snes.setFunction(self._residual, self._b)
@@ -158,6 +206,7 @@ class SNESProblem:
     # ------------------------------------------------------------------------ SNES callbacks
     def _monitor(self, snes, it, fnorm):
         self.residual_norms.append(float(fnorm))
+        interrupts.check(self.comm, "in a Newton iteration")    # collective: every rank here
 
     def _update(self, x):
         """u <- x (with ghosts), then pre_assemble(u)."""
@@ -230,6 +279,8 @@ def solve_load_path(problem, set_load, t_end, dt0, *, t0: float = 0.0, dt_min=No
     consecutive cutbacks ever ends it (stall_cutbacks=None: no stall test).
     history: one dict per converged step: step, t, dt, iterations, reason, residual_norms,
     cutbacks (failed attempts before it), wall_time_s. log(str) prints one line per step (rank 0).
+    An interrupt (fabric_dolfinx.interrupts) puts the last converged state back and raises
+    Interrupted with ``last_good_t`` and ``history``.
     """
     _check("t_end", t_end, t0, math.inf, lo_closed=False)
     _check("dt0", dt0, 0.0, math.inf, lo_closed=False)
@@ -254,7 +305,17 @@ def solve_load_path(problem, set_load, t_end, dt0, *, t0: float = 0.0, dt_min=No
     while t_end - t > eps:
         dt_try = t_end - t if t + dt >= t_end - eps else dt
         set_load(t + dt_try)
-        res = problem.solve()
+        try:
+            interrupts.check(problem.comm, "between load steps")
+            res = problem.solve()
+        except interrupts.Interrupted as exc:
+            # back to the last converged state before the run ends
+            u.x.array[:] = committed
+            if on_revert is not None:
+                on_revert()
+            set_load(t)
+            exc.last_good_t, exc.history = t, history
+            raise
         if res.converged:
             t = t_end if dt_try == t_end - t else t + dt_try
             step += 1

@@ -106,6 +106,9 @@ class DrapeConfig(Options):
                                    optional=True)
     gravity: bool = option(True, "gravity (9.81 m/s² down)")
     frames: int = option(10, "XDMF frames over the run (0: none)", integer=True, lo=0, hi=10_000)
+    max_steps: int = option(10_000_000, "the most explicit steps a run may take: a run whose "
+                            "stroke and hold need more at the initial stable step is refused "
+                            "before it starts", integer=True, lo=1, hi=10**9)
     kinematic_spacing: float = option(0.00625, "fishnet bar length (the yarn spacing)", unit="m",
                                       lo=1e-4, hi=0.1)
 
@@ -122,6 +125,11 @@ class DrapeConfig(Options):
         if self.form == "incremental" and self.compression != "full":
             raise ValueError(f"form incremental needs compression full (the stored yarn forces "
                              f"follow the published law), got compression {self.compression!r}")
+        stroke = self.dome_radius_m + c - self.gap          # the upper mould's travel [m]
+        if self.ramp * self.speed > stroke:
+            raise ValueError(f"ramp must be <= stroke/speed = {stroke / self.speed:.4g} s (the "
+                             f"speed ramps up and down within the stroke of {stroke:.4g} m), "
+                             f"got {self.ramp}")
         if self.kinematic_spacing > 0.5 * self.blank_side_m:
             raise ValueError(f"kinematic_spacing must be <= blank_side_m/2 = "
                              f"{0.5 * self.blank_side_m} m, got {self.kinematic_spacing}")

@@ -34,7 +34,7 @@ def moulds(cfg, thickness_m, comm):
     lower = T.RigidTool("lower", T.dome_on_base(cfg.dome_radius_m), friction=cfg.dome_friction)
     cavity = T.cavity_block(cfg.cavity_radius, gap, cfg.rim_radius)
     upper = T.RigidTool("upper", cavity, friction=cfg.cavity_friction,
-                        motion=T.SmoothStroke(lift, cfg.speed, min(cfg.ramp, lift / cfg.speed)),
+                        motion=T.SmoothStroke(lift, cfg.speed, cfg.ramp),
                         initial_offset=(0.0, 0.0, lift))
     contacts = [ToolContact(lower, 0.5 * c), ToolContact(upper, 0.5 * c)]
     ring = None

@@ -8,7 +8,7 @@ import ufl
 import dolfinx
 from mpi4py import MPI
 
-from ... import compat, energies, fishnet, meshes, post
+from ... import compat, energies, fishnet, interrupts, meshes, post
 from ...bcs import facet_dofs
 from ...material import FabricMaterial
 from ...solvers.explicit import ExplicitDynamics, ExplicitInstability
@@ -65,6 +65,12 @@ class Drape:
             bending_rigidity_Nm=mat.facet_bending_Nm,
             bending_frequency_factor=energies.HINGE_FREQUENCY_FACTOR)
         self.t_end = self.upper.motion.duration_s + cfg.hold
+        need = self.t_end / self.ex.dt
+        if need > cfg.max_steps:
+            raise ValueError(f"max_steps: the stroke and the hold ({self.t_end:.4g} s) need about "
+                             f"{need:.3g} steps at the stable step {self.ex.dt:.3g} s, more than "
+                             f"max_steps = {cfg.max_steps}; shorten hold, raise speed or "
+                             "mass_scaling, or raise max_steps")
         self.angle_q = mat.qmap.function((), "yarn_angle_deg")
         self.angle_c = mat.qmap.compile(mat.yarn_angle_deg())
 
@@ -101,7 +107,7 @@ class Drape:
                 ex.run(self.upper.motion.duration_s, record_every=rec_every, on_record=on_record)
                 ex.damping = self.hold_damping
             self.history = ex.run(self.t_end, record_every=rec_every, on_record=on_record)
-        except ExplicitInstability:
+        except (ExplicitInstability, interrupts.Interrupted) as exc:
             # keep the last state for inspection (collective: every rank raises at the same step)
             if xf is not None:
                 xf.write_function(self.u, ex.t)
@@ -109,8 +115,12 @@ class Drape:
             if out is not None:
                 data = self.gather_cells()
                 if self.comm.rank == 0:
-                    np.savez(out / "unstable_state.npz", reference=data[0], current=data[1],
-                             angle_deg=data[2])
+                    name = ("unstable_state.npz" if isinstance(exc, ExplicitInstability)
+                            else "last_state.npz")
+                    np.savez(out / name, reference=data[0], current=data[1], angle_deg=data[2])
+            exc.results = {"config": {**cfg.as_dict(), "params": self.fab.as_dict()},
+                           "steps": ex.step_count, "t_s": ex.t,
+                           "history": [r.as_dict() for r in ex.history]}
             raise
         self.wall = time.perf_counter() - t0
         if xf is not None:

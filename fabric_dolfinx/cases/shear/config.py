@@ -13,6 +13,7 @@ from ...law import INCREMENTS
 from ...material import FORMS
 from ...options import Options, option
 from ...solvers import LINEAR_SOLVERS
+from ...solvers.quasistatic import check_petsc_options
 
 LAWS = ("non-orthogonal", "orthotropic")
 CONTROLS = ("force", "displacement")
@@ -46,11 +47,11 @@ class ShearConfig(Options):
                               lo=ANGLE_RANGE_DEG[0], hi=ANGLE_RANGE_DEG[1], lo_open=True,
                               hi_open=True)
     load_N_per_m: float = option(None, "final edge traction (force control; derived: the trellis "
-                                 "load at angle_deg)", unit="N/m", lo=0.0, lo_open=True,
+                                 "load at angle_deg)", unit="N/m", lo=0.0, hi=1e9, lo_open=True,
                                  optional=True)
     displacement_m: float = option(None, "final conjugate displacement, below side_m "
                                    "(displacement control; derived: the trellis's at angle_deg)",
-                                   unit="m", lo=0.0, lo_open=True, optional=True)
+                                   unit="m", lo=0.0, hi=1e3, lo_open=True, optional=True)
     checkpoints_deg: tuple = option((80.0, 70.0), "trellis angles where a load step must end; "
                                     "those at or below angle_deg are dropped", unit="deg",
                                     lo=0.0, hi=90.0, lo_open=True, hi_open=True, numbers=True)
@@ -66,23 +67,23 @@ class ShearConfig(Options):
                         "2D)", choices=EMBEDS)
     thickness_m: float = option(P.TABLE1_THICKNESS_M, "composite thickness c "
                                 "(params.TABLE1_THICKNESS_M, our documented choice)", unit="m",
-                                lo=0.0, lo_open=True)
-    resin_modulus_Pa: float = option(1.0e3, "resin modulus E_M (Table 1: 1e3)", unit="Pa", lo=0.0)
+                                lo=0.0, hi=1.0, lo_open=True)
+    resin_modulus_Pa: float = option(1.0e3, "resin modulus E_M (Table 1: 1e3)", unit="Pa", lo=0.0, hi=1e12)
     shear_regularisation_N_per_m: float = option(0.0, "G_reg of the law (needed only for a dry "
-                                                 "fabric, E_M = 0)", unit="N/m", lo=0.0)
-    steps: int = option(10, "initial number of load steps (dt0 = 1/steps)", integer=True, lo=1)
+                                                 "fabric, E_M = 0)", unit="N/m", lo=0.0, hi=1e9)
+    steps: int = option(10, "initial number of load steps (dt0 = 1/steps)", integer=True, lo=1, hi=100_000)
     fixed_steps: bool = option(False, "keep the step size (no growth)")
     ramp: str = option("angle", "angle: steps even in the trellis angle (the remedy of the soft "
                        "orthogonal start); linear: load or Δ proportional to the load parameter "
                        "(for measuring the remedy)", choices=RAMPS)
-    max_cutbacks: int = option(8, "consecutive cutbacks before giving up", integer=True, lo=0)
+    max_cutbacks: int = option(8, "consecutive cutbacks before giving up", integer=True, lo=0, hi=100)
     quadrature_degree: int = option(None, "quadrature degree (derived: 2x2 Gauss on quads, 1 "
-                                    "point on triangles)", integer=True, lo=1, optional=True)
+                                    "point on triangles)", integer=True, lo=1, hi=20, optional=True)
     degree: int = option(1, "Lagrange degree of u (XDMF and plots use its P1 interpolation)",
                          integer=True, lo=1, hi=2)
     rtol_abs: float = option(1e-10, "Newton's absolute tolerance relative to the force scale",
                              lo=0.0, hi=1.0, lo_open=True, hi_open=True)
-    max_it: int = option(50, "Newton iterations per attempt", integer=True, lo=1)
+    max_it: int = option(50, "Newton iterations per attempt", integer=True, lo=1, hi=1000)
     snes_options: tuple = option((), "PETSc SNES option without prefix, e.g. --snes-option "
                                  "snes_monitor '' ('' gives no value)", pairs=True,
                                  flag="--snes-option")
@@ -92,9 +93,10 @@ class ShearConfig(Options):
     yarn_bending_Nm: float = option(0.0, "in-plane yarn bending rigidity B (fabric_dolfinx."
                                     "energies; 0: none, the law as published; 0.1 lets fine "
                                     "meshes pass where compressed yarns buckle, see "
-                                    "docs/shear.md; costs ~4x per solve)", unit="N·m", lo=0.0)
+                                    "docs/shear.md; costs ~4x per solve)", unit="N·m", lo=0.0, hi=1e3)
 
     def check(self):
+        check_petsc_options(self.snes_options)
         if self.embed == "surface" and self.law != "non-orthogonal":
             raise ValueError("embed='surface' is for law='non-orthogonal' (the orthotropic "
                              "reference is a 2D material); use embed='plane'")

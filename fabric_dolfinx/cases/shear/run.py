@@ -39,7 +39,7 @@ import dolfinx.fem.petsc
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from ... import compat, energies, meshes, params as P, post
+from ... import compat, energies, interrupts, meshes, params as P
 from ...bcs import hold_out_of_plane
 from ...material import FabricMaterial, OrthotropicMaterial
 from ...solvers import SNESProblem, SolverFailure, solve_with_stops, symmetric_solve
@@ -347,8 +347,8 @@ def effective_config(cfg: ShearConfig) -> ShearConfig:
 def run(geometry: ShearGeometry, cfg: ShearConfig, out, log) -> dict:
     """A shear scene's run: the main run (+ the orthotropic comparison with ``cfg.compare``),
     XDMF and PNG files in ``out``, the results (the command line writes them to results.json).
-    On SolverFailure of the main run results.json is written here (the last good state) and
-    the exception propagates."""
+    On SolverFailure or an interrupt of the main run the results so far go with the exception
+    (``exc.results``; the last good state is in the XDMF file)."""
     cfg = effective_config(cfg)
     out = Path(out)
     t0 = time.perf_counter()
@@ -357,11 +357,10 @@ def run(geometry: ShearGeometry, cfg: ShearConfig, out, log) -> dict:
     runs.append(main)
     try:
         main.solve()
-    except SolverFailure:
+    except (SolverFailure, interrupts.Interrupted) as exc:
+        # the converged steps and the last good state (in the XDMF file) for results.json
         result.update(runs=[main.summary()], failure=main.failure)
-        post.write_json(out / "results.json", {**result, **post.metadata(main.comm)}, main.comm)
-        log(f"{geometry.name}: {main.failure['message']}; last good state in "
-            f"{main.failure['last_good_state_file']} and {out / 'results.json'}")
+        exc.results = result
         raise
     if cfg.compare and cfg.law == "non-orthogonal":
         log(f"{geometry.name}: orthotropic reference, displacement-controlled to "

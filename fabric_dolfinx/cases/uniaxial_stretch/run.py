@@ -8,10 +8,10 @@ import numpy as np
 import ufl
 import dolfinx
 
-from ... import compat, meshes, params as P, post
+from ... import compat, interrupts, meshes, params as P, post
 from ...bcs import ReactionForce, facet_dofs, fix_component, hold_out_of_plane, point_dofs
 from ...material import FabricMaterial
-from ...solvers import SNESProblem, solve_load_path, symmetric_solve
+from ...solvers import SNESProblem, SolverFailure, solve_load_path, symmetric_solve
 from .config import StretchConfig
 from .measures import closed_form_force
 from .plots import plot_force
@@ -54,27 +54,23 @@ def run(cfg: StretchConfig, out, log) -> dict:
                       "closed_form_N": closed_form_force(fab, lam, L),
                       "iterations": rec["iterations"], "wall_time_s": rec["wall_time_s"]})
 
-    history = solve_load_path(problem, set_load, 1.0, 1.0 / cfg.steps,
-                              on_commit=lambda t: mat.commit(), monitor=monitor, log=log)
-
-    # ---- fields for ParaView
-    dg0 = post.Projector(mesh, "DG0", dx=mat.dx)
-    angle = dg0(mat.yarn_angle_deg(), name="yarn_angle_deg")
-    dg0v = post.Projector(mesh, "DG0", (3,), dx=mat.dx)
-    strains = dg0v(mat.yarn_strains(), name="yarn_strains")
-    with compat.xdmf_file(mesh.comm, out / "fields.xdmf") as xf:
-        xf.write_mesh(mesh)
-        xf.write_function(u)
-        xf.write_function(angle)
-        xf.write_function(strains)
+    config = {**cfg.as_dict(), "quadrature_degree": mat.qmap.degree, "gdim": gdim,
+              "element": "P1/Q1 vector Lagrange", "params": fab.as_dict(),
+              "linear_solver_used": problem.linear_solver}
+    try:
+        history = solve_load_path(problem, set_load, 1.0, 1.0 / cfg.steps,
+                                  on_commit=lambda t: mat.commit(), monitor=monitor, log=log)
+    except (SolverFailure, interrupts.Interrupted) as exc:
+        _write_fields(mat, out)                    # u: the last converged state
+        exc.results = {"config": config, "steps": steps}
+        raise
+    _write_fields(mat, out)
 
     final = steps[-1]
     rel_err = abs(final["edge_force_N"] - final["closed_form_N"]) / final["closed_form_N"]
     if mesh.comm.rank == 0:
         plot_force(steps, fab, cfg, out / "force_stretch.png")
-    return {"config": {**cfg.as_dict(), "quadrature_degree": mat.qmap.degree, "gdim": gdim,
-                       "element": "P1/Q1 vector Lagrange", "params": fab.as_dict(),
-                       "linear_solver_used": problem.linear_solver},
+    return {"config": config,
             "steps": steps,
             "final": {"edge_force_N": final["edge_force_N"], "closed_form_N": final["closed_form_N"],
                       "relative_error": rel_err},
@@ -83,12 +79,26 @@ def run(cfg: StretchConfig, out, log) -> dict:
             "files": ["results.json", "force_stretch.png", "fields.xdmf"]}
 
 
+def _write_fields(mat, out):
+    """u, the yarn angle and strains (DG0) of the current state to out/fields.xdmf (ParaView)."""
+    mesh = mat.mesh
+    dg0 = post.Projector(mesh, "DG0", dx=mat.dx)
+    angle = dg0(mat.yarn_angle_deg(), name="yarn_angle_deg")
+    dg0v = post.Projector(mesh, "DG0", (3,), dx=mat.dx)
+    strains = dg0v(mat.yarn_strains(), name="yarn_strains")
+    with compat.xdmf_file(mesh.comm, out / "fields.xdmf") as xf:
+        xf.write_mesh(mesh)
+        xf.write_function(mat.u)
+        xf.write_function(angle)
+        xf.write_function(strains)
+
+
 def _run_explicit(cfg: StretchConfig, out, log) -> dict:
     """Dynamic relaxation: the sheet (a surface in 3D, u_z held) under the closed-form edge force
     F(λ) on the right edge, ramped (C¹) over 5 periods T1 = 4L/c of the lowest mode and held
     for 15 more, with mass-proportional damping c = 2π/T1; the measured stretch λ_FE = 1 + ū_x/L
     gives the error |F − F(λ_FE)|/F. Areal density: Table 2's (only the time scale depends on it)."""
-    from ...solvers.explicit import ExplicitDynamics
+    from ...solvers.explicit import ExplicitDynamics, ExplicitInstability
     t_start = time.perf_counter()
     L = cfg.side_m
     sm = meshes.square_sheet(side_m=L, n=cfg.n, cell="triangle", gdim=3)
@@ -115,11 +125,18 @@ def _run_explicit(cfg: StretchConfig, out, log) -> dict:
                           cell_stiffness=mat.membrane_stiffness(), damping_per_s=2 * math.pi / T1,
                           gravity_m_per_s2=(0.0, 0.0, 0.0), fixed=fixed, reference_speed_m_per_s=v_ref)
     chunks = 400
-    for k in range(1, chunks + 1):
-        t = 20.0 * T1 * k / chunks
-        s_ = min(t / (5.0 * T1), 1.0)
-        load.value = F_target / L * (3 * s_ ** 2 - 2 * s_ ** 3)
-        ex.run(t)
+    try:
+        for k in range(1, chunks + 1):
+            t = 20.0 * T1 * k / chunks
+            s_ = min(t / (5.0 * T1), 1.0)
+            load.value = F_target / L * (3 * s_ ** 2 - 2 * s_ ** 3)
+            ex.run(t)
+    except (ExplicitInstability, interrupts.Interrupted) as exc:
+        with compat.xdmf_file(mesh.comm, out / "fields.xdmf") as xf:    # the state reached
+            xf.write_mesh(mesh)
+            xf.write_function(u, ex.t)
+        exc.results = {"config": cfg.as_dict(), "steps_total": ex.step_count, "t_s": ex.t}
+        raise
     right = facet_dofs(V, ft, tags["right"], 0)                  # x dofs of the right edge
     n_own = V.dofmap.index_map.size_local
     ux = u.x.array[right[right < 3 * n_own]]                      # owned ones
