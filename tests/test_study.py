@@ -63,3 +63,13 @@ def test_every_grid_configuration_is_a_valid_config():
     bad = grids.Grid(goal=1.0, error="", quick=[{"n": 0}], full=[], metric=None)
     with pytest.raises(ValueError, match="n must be an integer"):
         study.check_grid(scenes["uniaxial-stretch"], bad, "quick")
+
+
+def test_bad_study_options_are_refused(capsys):
+    """A bad rank count or time limit: the invalid-value exit code and a message, no traceback."""
+    from fabric_dolfinx import cli
+    for args, word in ((["--timeout-s", "-1"], "timeout_s"), (["--ranks", "0"], "ranks")):
+        assert cli.main(["study", "--out", "never", *args]) == 5
+        err = capsys.readouterr().err
+        assert word in err and "Traceback" not in err
+    assert not Path("never").exists()

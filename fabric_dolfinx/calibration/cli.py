@@ -1,7 +1,8 @@
-"""``fabric-dolfinx fit``: a shear law from a measured bias-extension curve.
+"""``fabric-dolfinx fit``: a shear law from a measured bias-extension or picture-frame curve.
 
     fabric-dolfinx fit --data FILE --width-m 0.15 --length-m 0.45 --method energy|fe|both
                        --out DIR
+    fabric-dolfinx fit --test picture-frame --data FILE --side-m 0.2 --out DIR
 
 writes DIR/law.json (the law for ``run bias-extension --shear-law``: knots, the F_sh table in N/m,
 the fabric, both fits' residuals, the uncertainty of the table from the digitising noise) and
@@ -20,6 +21,7 @@ from .. import checks, post
 from . import data, energy, fitting
 
 METHODS = ("energy", "fe", "both")
+TESTS = ("bias-extension", "picture-frame")
 EXIT_OK, EXIT_USAGE, EXIT_INVALID_VALUE = 0, 2, 5
 
 
@@ -27,8 +29,13 @@ def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="fabric-dolfinx fit", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--data", required=True, help="CSV: displacement [mm], force [N]")
-    p.add_argument("--width-m", required=True, help="specimen width W [m]")
-    p.add_argument("--length-m", required=True, help="specimen length H [m] (H > W)")
+    p.add_argument("--test", default="bias-extension", help=f"one of {TESTS}: the test the data "
+                   "come from (default bias-extension)")
+    p.add_argument("--width-m", help="bias extension: specimen width W [m]")
+    p.add_argument("--length-m", help="bias extension: specimen length H [m] (H > W)")
+    p.add_argument("--side-m", help="picture frame: the frame's side L [m] (the data's "
+                   "displacement is the growth of its diagonal; the fit is exact for the frame's "
+                   "homogeneous trellis, so --method is energy)")
     p.add_argument("--method", default="both", help=f"one of {METHODS} (default both: the FE "
                    "fit's law is written, started from the energy fit)")
     p.add_argument("--out", default="results/fit", help="output folder")
@@ -111,6 +118,42 @@ def run(data_path, width_m, length_m, method="both", out="results/fit", lo_mm=5.
     return res
 
 
+def run_picture_frame(data_path, side_m, out="results/fit", refits=20, log=None) -> dict:
+    """The fit of a picture-frame curve as a library call; returns the content of law.json."""
+    say = log or (lambda s: None)
+    L = checks.number("side_m", side_m, 0.0, 10.0, lo_open=True, unit="m")
+    d, F = data.read_curve(data_path)
+    t0 = time.perf_counter()
+    fit = fitting.fit_picture_frame(d, F, L)
+    say(f"picture-frame fit: RMS relative {fitting.rms_relative(fit['model_N'], fit['force_N']):.4f}")
+    unc = None
+    if refits:
+        vals = fitting.perturbed_refits(
+            lambda dd, ff: fitting.fit_picture_frame(dd, ff, L, fit["knots_deg"])["values"], d, F,
+            n=refits)
+        rel = vals.std(axis=0, ddof=1) / vals.mean(axis=0)
+        unc = {"shear_force_std_N_per_m": (rel * fit["values"]).tolist(),
+               "relative_std": rel.tolist(), "refits": refits,
+               "noise": f"uniform ±{fitting.NOISE_FORCE_N} N, ±{fitting.NOISE_DISPLACEMENT_MM} mm"}
+    law = fit["law"]
+    fab = fitting.cao2008_fabric(law)
+    res = {"source": str(data_path), "test": "picture-frame", "specimen": {"side_m": L},
+           "method": "energy", "fits": {"energy": {**_fit_dict(fit),
+                                                   "wall_time_s": time.perf_counter() - t0}},
+           "law": law.as_dict(),
+           "fabric": {k: v for k, v in fab.as_dict().items() if k != "shear_yarn"},
+           "table": {"shear_angle_deg": list(law.shear_angle_deg),
+                     "shear_force_N_per_m": list(law.shear_force_N_per_m)},
+           "uncertainty": unc,
+           "notes": ["F_sh = F / (2·L·cos(45° − γ/2)) at γ(d) of the frame's trellis"]}
+    if MPI.COMM_WORLD.rank == 0:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        post.write_json(out / "law.json", res)
+        _plot(res, d, F, out / "fit.png")
+    return res
+
+
 def _plot(res, d, F, path):
     plt = post.plt()
     fig, axs = plt.subplots(1, 2, figsize=(11, 4.2))
@@ -139,12 +182,20 @@ def main(argv=None) -> int:
     say = None if ns.quiet else (lambda s: print(s, flush=True) if MPI.COMM_WORLD.rank == 0
                                  else None)
     try:
-        W = checks.number("width_m", _num(ns.width_m), 0.0, 1e3, lo_open=True, unit="m")
-        H = checks.number("length_m", _num(ns.length_m), 0.0, 1e3, lo_open=True, unit="m")
-        lo = checks.number("from_mm", _num(ns.from_mm), 0.0, 1e4, unit="mm")
+        checks.choice("test", ns.test, TESTS)
         n = checks.integer("refits", int(_num(ns.refits)) if _num(ns.refits) == int(
             _num(ns.refits)) else _num(ns.refits), 0, 1000)
-        res = run(ns.data, W, H, ns.method, ns.out, lo, n, say)
+        if ns.test == "picture-frame":
+            if ns.method != "energy" and ns.method != "both":
+                raise ValueError("method must be 'energy' for test picture-frame (its trellis is "
+                                 f"homogeneous: the energy balance is exact), got {ns.method!r}")
+            L = checks.number("side_m", _num(ns.side_m), 0.0, 10.0, lo_open=True, unit="m")
+            res = run_picture_frame(ns.data, L, ns.out, n, say)
+        else:
+            W = checks.number("width_m", _num(ns.width_m), 0.0, 1e3, lo_open=True, unit="m")
+            H = checks.number("length_m", _num(ns.length_m), 0.0, 1e3, lo_open=True, unit="m")
+            lo = checks.number("from_mm", _num(ns.from_mm), 0.0, 1e4, unit="mm")
+            res = run(ns.data, W, H, ns.method, ns.out, lo, n, say)
     except ValueError as e:
         print(f"fabric-dolfinx fit: error: {e}", flush=True)
         return EXIT_INVALID_VALUE

@@ -35,6 +35,7 @@ import math
 import numpy as np
 
 from .. import checks
+from ..cases.picture_frame import measures as frame
 
 
 def check_specimen(width_m, length_m):
@@ -110,21 +111,7 @@ def shear_force_from_bias(d_m, force_N, width_m, length_m, tol=1e-13, max_it=500
     return g, fsh
 
 
-def picture_frame_force(gamma_rad, shear_force_N_per_m, side_m) -> np.ndarray:
-    """Pull F [N] on a picture frame of side L at shear γ: 2·F_sh·L·cos(45° − γ/2)."""
-    g = np.asarray(gamma_rad, dtype=float)
-    return 2.0 * np.asarray(shear_force_N_per_m) * side_m * np.cos(0.25 * math.pi - g / 2)
-
-
-def picture_frame_shear_force(gamma_rad, force_N, side_m) -> np.ndarray:
-    """F_sh [N/m] from a picture frame's pull F [N] at shear γ (the inverse of the above)."""
-    g = np.asarray(gamma_rad, dtype=float)
-    return np.asarray(force_N) / (2.0 * side_m * np.cos(0.25 * math.pi - g / 2))
-
-
-def picture_frame_angle(d_m, side_m) -> np.ndarray:
-    """Shear γ [rad] of a picture frame of side L whose diagonal has grown by d [m]:
-    2L·cos(45° − γ/2) = √2·L + d."""
-    c = (math.sqrt(2.0) * side_m + np.asarray(d_m, float)) / (2.0 * side_m)
-    with np.errstate(invalid="ignore"):
-        return np.where(c <= 1.0, 2.0 * (0.25 * math.pi - np.arccos(np.minimum(c, 1.0))), np.nan)
+# the picture frame's closed forms live with its case; the fit reads them from there
+picture_frame_force = frame.frame_force_N
+picture_frame_shear_force = frame.shear_force_of_frame_force
+picture_frame_angle = frame.shear_angle_of_growth

@@ -156,3 +156,44 @@ def perturbed_refits(fit_once, d_mm, force_N, n=20, seed=0) -> np.ndarray:
 
 def rms_relative(model, measured) -> float:
     return float(np.sqrt(np.mean((np.asarray(model) / np.asarray(measured) - 1.0) ** 2)))
+
+
+def frame_model(d_mm, knots_deg, side_m, spacing_m=CAO2008_SPACING_M):
+    """callable(values) -> picture-frame force [N] at diagonal growth d [mm] (exact: the frame
+    imposes a homogeneous trellis)."""
+    g = energy.picture_frame_angle(np.asarray(d_mm, float) / 1000.0, side_m)
+
+    def model(values):
+        law = make_law(knots_deg, values, spacing_m)
+        return energy.picture_frame_force(g, law.shear_force(np.degrees(g)), side_m)
+    return model
+
+
+def fit_picture_frame(d_mm, force_N, side_m, knots_deg=None, lo_mm=0.5,
+                      spacing_m=CAO2008_SPACING_M) -> dict:
+    """The fit of a picture-frame curve (d [mm] the diagonal's growth, F [N] the pull): the
+    measured F_sh = F/(2L·cos(45° − γ/2)) at γ(d), knot values by least squares on the force,
+    over the points at or beyond the first knot (below it the law is its C¹ ramp)."""
+    m = fit_range(d_mm, lo_mm, np.inf)
+    d, F = np.asarray(d_mm, float)[m], np.asarray(force_N, float)[m]
+    g = energy.picture_frame_angle(d / 1000.0, side_m)
+    table = ~(g < math.radians(FIRST_KNOT_DEG))          # the points in the law's table
+    d, F, g = d[table], F[table], g[table]
+    if not np.all(np.isfinite(g)):
+        raise ValueError(f"the picture frame's diagonal cannot grow by {d.max():g} mm at side "
+                         f"{side_m:g} m (shear past 90°): check --side-m and the data's units")
+    if knots_deg is None:
+        knots_deg = knot_angles_deg(float(np.degrees(g.max())))
+    fsh = energy.picture_frame_shear_force(g, F, side_m)
+    v0 = np.interp(np.radians(knots_deg), g, np.maximum.accumulate(np.maximum(fsh, 0.0)))
+    v0 = np.maximum.accumulate(np.maximum(v0, 1e-3 * max(v0.max(), 1e-9)))
+    v0 = v0 + 1e-6 * np.arange(len(v0)) * v0.max()
+    model = frame_model(d, knots_deg, side_m, spacing_m)
+    # the frame's trellis is imposed (no Newton on a neutral equilibrium): a slope floor of a
+    # thousandth of the bias fit's keeps the torque increasing without lifting small forces
+    v = least_squares_values(model, F, v0, knots_deg, scale=1e-3 * slope_scale(v0, knots_deg))
+    if rms_relative(model(v0), F) < rms_relative(model(v), F):
+        v = v0                  # the measured F_sh at the knots: the frame measures it pointwise
+    return {"knots_deg": np.asarray(knots_deg), "values": v,
+            "law": make_law(knots_deg, v, spacing_m, "picture-frame-fit"),
+            "d_mm": d, "force_N": F, "model_N": model(v), "range_mm": [lo_mm, float(d.max())]}

@@ -5,6 +5,7 @@ import dataclasses
 from pathlib import Path
 
 from ... import checks, material, params as P
+from ...curves import read_curve
 from ...meshes.bias_specimen import MESH_KINDS
 from ...options import Options, option
 from ...solvers import LINEAR_SOLVERS
@@ -133,6 +134,11 @@ class BiasConfig(Options):
             v = getattr(self, name)
             if v is not None and not Path(v).is_file():
                 raise ValueError(f"{name} must be an existing file, got {v!r}")
+        # the files' contents too, before any work (a bad file: its name and line)
+        if self.shear_law is not None:
+            P.read_shear_law_file(self.shear_law)
+        if self.data is not None:
+            read_curve(self.data)
         if self.stops is not None:
             st = list(self.stops)
             if any(not (0.0 < s <= self.elongation) for s in st) or st != sorted(set(st)):
