@@ -81,19 +81,8 @@ def run(data_path, width_m, length_m, method="both", out="results/fit", lo_mm=5.
         if method == "fe":
             del res["fits"]["energy"]["law"]
     knots = best["knots_deg"]
-    unc = None
-    if refits:
-        t1 = time.perf_counter()
-        vals = fitting.perturbed_refits(
-            lambda dd, ff: fitting.fit_energy(dd, ff, W, H, knots, lo_mm)["values"], d, F,
-            n=refits)
-        rel = vals.std(axis=0, ddof=1) / vals.mean(axis=0)
-        unc = {"shear_force_std_N_per_m": (rel * best["values"]).tolist(),
-               "relative_std": rel.tolist(), "refits": refits,
-               "noise": f"uniform ±{fitting.NOISE_FORCE_N} N, ±{fitting.NOISE_DISPLACEMENT_MM} mm",
-               "definition": "standard deviation of the knot values over energy-method refits "
-                             "of the perturbed data, relative, applied to the written table",
-               "wall_time_s": time.perf_counter() - t1}
+    unc = _uncertainty(lambda dd, ff: fitting.fit_energy(dd, ff, W, H, knots, lo_mm)["values"],
+                       d, F, best["values"], refits)
     law = best["law"]
     fab = fitting.cao2008_fabric(law)
     res.update({
@@ -110,11 +99,7 @@ def run(data_path, width_m, length_m, method="both", out="results/fit", lo_mm=5.
                   "(not measured; 10x changes the FE force by < 1 %)",
                   "knots: torque M = F_sh·cos γ increasing with slope >= "
                   f"{fitting.MIN_SLOPE_FRACTION:g} of its mean (a stable FE trellis)"]})
-    if MPI.COMM_WORLD.rank == 0:
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        post.write_json(out / "law.json", res)
-        _plot(res, d, F, out / "fit.png")
+    _write(res, d, F, out)
     return res
 
 
@@ -126,15 +111,8 @@ def run_picture_frame(data_path, side_m, out="results/fit", refits=20, log=None)
     t0 = time.perf_counter()
     fit = fitting.fit_picture_frame(d, F, L)
     say(f"picture-frame fit: RMS relative {fitting.rms_relative(fit['model_N'], fit['force_N']):.4f}")
-    unc = None
-    if refits:
-        vals = fitting.perturbed_refits(
-            lambda dd, ff: fitting.fit_picture_frame(dd, ff, L, fit["knots_deg"])["values"], d, F,
-            n=refits)
-        rel = vals.std(axis=0, ddof=1) / vals.mean(axis=0)
-        unc = {"shear_force_std_N_per_m": (rel * fit["values"]).tolist(),
-               "relative_std": rel.tolist(), "refits": refits,
-               "noise": f"uniform ±{fitting.NOISE_FORCE_N} N, ±{fitting.NOISE_DISPLACEMENT_MM} mm"}
+    unc = _uncertainty(lambda dd, ff: fitting.fit_picture_frame(dd, ff, L, fit["knots_deg"])["values"],
+                       d, F, fit["values"], refits)
     law = fit["law"]
     fab = fitting.cao2008_fabric(law)
     res = {"source": str(data_path), "test": "picture-frame", "specimen": {"side_m": L},
@@ -146,12 +124,33 @@ def run_picture_frame(data_path, side_m, out="results/fit", refits=20, log=None)
                      "shear_force_N_per_m": list(law.shear_force_N_per_m)},
            "uncertainty": unc,
            "notes": ["F_sh = F / (2·L·cos(45° − γ/2)) at γ(d) of the frame's trellis"]}
+    _write(res, d, F, out)
+    return res
+
+
+def _uncertainty(fit_values, d, F, values, refits):
+    """The table's uncertainty from ``refits`` refits (``fit_values(d, F) -> knot values``) of
+    the data with the digitising noise added; None for 0 refits."""
+    if not refits:
+        return None
+    t1 = time.perf_counter()
+    vals = fitting.perturbed_refits(fit_values, d, F, n=refits)
+    rel = vals.std(axis=0, ddof=1) / vals.mean(axis=0)
+    return {"shear_force_std_N_per_m": (rel * np.asarray(values)).tolist(),
+            "relative_std": rel.tolist(), "refits": refits,
+            "noise": f"uniform ±{fitting.NOISE_FORCE_N} N, ±{fitting.NOISE_DISPLACEMENT_MM} mm",
+            "definition": "standard deviation of the knot values over refits of the perturbed "
+                          "data (the energy method), relative, applied to the written table",
+            "wall_time_s": time.perf_counter() - t1}
+
+
+def _write(res, d, F, out):
+    """law.json and fit.png in ``out`` (rank 0)."""
     if MPI.COMM_WORLD.rank == 0:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         post.write_json(out / "law.json", res)
         _plot(res, d, F, out / "fit.png")
-    return res
 
 
 def _plot(res, d, F, path):
