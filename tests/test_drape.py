@@ -403,3 +403,39 @@ def test_full_drape_dry_fabric_bending_stays_above_the_window(comm):
     g = res["dome_gaps"]
     band = dict(zip(g["band_lo_deg"], g["max_gap_m"]))
     assert max(band[60.0], band[75.0]) > 1e-3
+
+
+def test_well_posed_measures_of_synthetic_diagonals():
+    """The measures that converge with the mesh, on closed forms: a yarn angle linear in the polar
+    angle interpolates exactly at the stations; a quadratic one extrapolates exactly to the
+    equator from the last three points on the dome; a gap profile rising through 0.5 mm gives its
+    crossing; a corner moved 10 mm towards the axis draws in by 10 mm."""
+    pol = np.linspace(2.0, 88.0, 30)
+    a = 90.0 - 0.4 * pol
+    assert HM.at_polar_angles(pol, a) == pytest.approx([90.0 - 0.4 * s for s in HM.POLAR_STATIONS_DEG])
+    quad = 90.0 - 0.2 * pol - 0.003 * pol ** 2
+    on = pol < 70.0
+    assert HM.dome_side_equator_deg(pol, quad, on) == pytest.approx(90.0 - 18.0 - 0.003 * 8100.0)
+    gap = np.where(pol < 60.0, 1e-5, 1e-4 * (pol - 60.0))      # 0.5 mm at 65°
+    assert HM.liftoff_polar_deg(pol, gap) == pytest.approx(65.0, abs=1e-9)
+    assert math.isnan(HM.liftoff_polar_deg(pol, np.zeros_like(pol)))
+    ref = np.array([[[0.0, 0.0, 0.1], [0.16, 0.16, 0.1], [0.16, 0.0, 0.1]]])
+    cur = ref.copy()
+    cur[0, 1, :2] -= 0.01 * np.array([1.0, 1.0]) / math.sqrt(2.0)
+    assert HM.corner_draw_in_m(ref, cur) == pytest.approx(0.01, rel=1e-12)
+
+
+def test_quick_drape_reports_the_well_posed_measures(quick):
+    _, res = quick
+    wp = res["well_posed"]
+    assert len(wp["diagonal_angle_at_stations_deg"]) == len(HM.POLAR_STATIONS_DEG)
+    assert 60.0 < wp["diagonal_angle_at_stations_deg"][0] < 90.0       # polar 45°: mild shear
+    assert 0.0 < wp["corner_draw_in_m"] < 0.05
+    net = fishnet.fishnet_drape(side_m=0.32, spacing_m=0.00625, dome_radius_m=moulds.DOME_RADIUS_M)
+    fw = HM.fishnet_well_posed(net)
+    assert fw["dome_side_equator_deg"] == pytest.approx(net.equator_diagonal_angle_deg())
+    # the fishnet's polar-angle curve against its own arc-length curve (on the dome arc = R·polar)
+    s, ang = net.diagonal()
+    for st, val in zip(fw["polar_stations_deg"], fw["diagonal_angle_at_stations_deg"]):
+        ref = np.interp(math.radians(st) * moulds.DOME_RADIUS_M, s, np.minimum(ang, 180 - ang))
+        assert val == pytest.approx(ref, abs=1e-9)

@@ -57,7 +57,8 @@ def drape_measures(ref, cur, ang, R, c):
             "min_angle_flange_deg": float(acute[flange].min()) if flange.any() else float("nan"),
             "min_angle_dome_deg": float(acute[dome].min()) if dome.any() else float("nan"),
             "diagonal": {"arc_m": s_mid, "plan_radius_m": r_mid, "polar_angle_deg": polar,
-                         "angle_deg": mids_ang}}
+                         "angle_deg": mids_ang,
+                         "gap_to_dome_m": np.linalg.norm(mid, axis=1) - (R + 0.5 * c)}}
 
 
 def liftoff_polar_angle_deg(R, c, cavity_radius, flange_gap) -> float:
@@ -122,3 +123,99 @@ def dome_gaps(ref, cur, R, c, bands_deg=GAP_BANDS_DEG, lifted_m=0.5e-3):
         out["max_gap_m"].append(float(gap[m].max()) if m.any() else float("nan"))
         out["lifted_fraction"].append(float(np.mean(gap[m] > lifted_m)) if m.any() else float("nan"))
     return out
+
+
+# ------------------------------------------------------------------- well-posed measures
+#: polar angles [deg] at which the diagonal's yarn angle is reported (by deformed polar angle)
+POLAR_STATIONS_DEG = (45.0, 60.0, 70.0, 75.0, 80.0)
+#: a diagonal point lies on the dome when its gap to the dome's mid-surface is below this [m]
+ON_DOME_TOL_M = 0.25e-3
+#: the sheet has left the dome where its diagonal's gap passes this [m]
+LIFTED_M = 0.5e-3
+
+
+def at_polar_angles(polar_deg, angle_deg, stations=POLAR_STATIONS_DEG) -> list:
+    """The yarn angle [deg] interpolated linearly at the polar angles ``stations`` along a
+    diagonal given by deformed polar angle (increasing); NaN outside the points' range."""
+    p, a = np.asarray(polar_deg, float), np.asarray(angle_deg, float)
+    o = np.argsort(p)
+    p, a = p[o], a[o]
+    return [float(np.interp(s, p, a)) if p.size and p[0] <= s <= p[-1] else float("nan")
+            for s in stations]
+
+
+def dome_side_equator_deg(polar_deg, angle_deg, on_dome) -> float:
+    """The equator value taken as the fishnet's is (fishnet.FishnetDrape.equator_diagonal_angle_deg):
+    the limit from the dome, a quadratic in polar angle through the last three diagonal points
+    that lie on the dome, evaluated at 90° (the arc πR/2 from the apex). NaN with fewer than
+    three such points."""
+    p, a, on = (np.asarray(x) for x in (polar_deg, angle_deg, on_dome))
+    sel = np.flatnonzero(on & np.isfinite(a) & (p < 90.0))
+    if sel.size < 3:
+        return float("nan")
+    sel = sel[np.argsort(p[sel])][-3:]
+    coef = np.polyfit(p[sel] - 90.0, a[sel], 2)
+    return float(coef[-1])
+
+
+def liftoff_polar_deg(polar_deg, gap_m, lifted_m=LIFTED_M) -> float:
+    """The polar angle [deg] where the diagonal leaves the dome: past it the gap to the dome's
+    mid-surface stays above ``lifted_m`` (linear between the last point below and the first
+    above); NaN when it never rises above, or is above from the apex."""
+    p, g = np.asarray(polar_deg, float), np.asarray(gap_m, float)
+    o = np.argsort(p)
+    p, g = p[o], g[o]
+    below = np.flatnonzero(g <= lifted_m)
+    if below.size == 0 or below[-1] == p.size - 1:
+        return float("nan")
+    k = below[-1]
+    w = (lifted_m - g[k]) / (g[k + 1] - g[k])
+    return float(p[k] + w * (p[k + 1] - p[k]))
+
+
+def corner_draw_in_m(ref, cur) -> float:
+    """How far the blank's corner (the reference point farthest from the axis) has moved towards
+    the axis in plan view [m]: its initial plan radius minus its current one."""
+    R0 = np.hypot(ref[..., 0], ref[..., 1]).reshape(-1)
+    k = int(np.argmax(R0))
+    c = cur.reshape(-1, cur.shape[-1])[k]
+    return float(R0[k] - math.hypot(c[0], c[1]))
+
+
+def well_posed(ref, cur, diag, nodes, R, c) -> dict:
+    """The measures of the drape that converge with the mesh (unlike the plan-radius equator
+    point): the diagonal's yarn angle at POLAR_STATIONS_DEG by deformed polar angle, the
+    dome-side equator value (as the fishnet's), the diagonal's lift-off polar angle, and the
+    corner's draw-in. ``diag`` from :func:`drape_measures`, ``nodes`` from
+    :func:`diagonal_node_gaps`."""
+    mid_gap = np.asarray(diag["gap_to_dome_m"])
+    above = np.asarray(diag["plan_radius_m"]) < R            # over the dome in plan view
+    on = (mid_gap < ON_DOME_TOL_M) & above
+    return {"polar_stations_deg": list(POLAR_STATIONS_DEG),
+            "diagonal_angle_at_stations_deg": at_polar_angles(
+                np.asarray(diag["polar_angle_deg"])[above], np.asarray(diag["angle_deg"])[above]),
+            "dome_side_equator_deg": dome_side_equator_deg(diag["polar_angle_deg"],
+                                                           diag["angle_deg"], on),
+            "liftoff_polar_angle_deg": liftoff_polar_deg(nodes["polar_angle_deg"],
+                                                         nodes["gap_to_dome_m"]),
+            "corner_draw_in_m": corner_draw_in_m(ref, cur),
+            "definitions": {"on_dome_tol_m": ON_DOME_TOL_M, "lifted_m": LIFTED_M,
+                            "plan_radius_equator": "equator_diagonal_angle_deg: information only "
+                                                   "(it samples the bridge or the dome/base corner)"}}
+
+
+def fishnet_well_posed(net) -> dict:
+    """The same measures of a fishnet drape (it lies on the mould: no lift-off; its nodes'
+    central-difference angles along the diagonal)."""
+    n = net.n
+    idx = np.arange(n, 2 * n + 1)
+    pts = net.nodes[idx, idx]
+    r = np.hypot(pts[:, 0], pts[:, 1])
+    pol = np.degrees(np.arctan2(r, np.maximum(pts[:, 2], 0.0)))
+    ang = net.node_angle_deg[idx, idx]
+    ang = np.minimum(ang, 180.0 - ang)
+    dome = (r < net.dome_radius_m * (1 - 1e-9)) & (pts[:, 2] > 0)
+    return {"polar_stations_deg": list(POLAR_STATIONS_DEG),
+            "diagonal_angle_at_stations_deg": at_polar_angles(pol[dome], ang[dome]),
+            "dome_side_equator_deg": net.equator_diagonal_angle_deg(),
+            "corner_draw_in_m": corner_draw_in_m(net.reference, net.nodes)}

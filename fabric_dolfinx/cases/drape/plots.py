@@ -76,7 +76,7 @@ def plots(out, res, net, history, cfg, thickness_m):
     plt.close(fig)
 
     # yarn angle along the diagonal; the sheet's gap to the dome near its foot
-    fig, (ax, axg) = plt.subplots(1, 2, figsize=(11, 4), gridspec_kw={"width_ratios": [3, 2]})
+    fig, (ax, axp, axg) = plt.subplots(1, 3, figsize=(16, 4), gridspec_kw={"width_ratios": [3, 2, 2]})
     d = res["diagonal"]
     R = cfg.dome_radius_m
     r = np.asarray(d["plan_radius_m"])             # the fishnet's meridian arc: on the dome
@@ -88,6 +88,24 @@ def plots(out, res, net, history, cfg, thickness_m):
     ax.set_xlabel("meridian arc from the apex on the diagonal (on the base: πR/2 + r − R) [mm]")
     ax.set_ylabel("yarn angle [deg]")
     ax.legend()
+    # by deformed polar angle: the measure that converges with the mesh
+    over = np.asarray(d["plan_radius_m"]) < R                  # over the dome in plan view
+    axp.plot(np.asarray(d["polar_angle_deg"])[over], np.asarray(d["angle_deg"])[over], "o-", ms=3,
+             label="FE")
+    n = net.n
+    idx = np.arange(n, 2 * n + 1)
+    pts = net.nodes[idx, idx]
+    on = np.hypot(pts[:, 0], pts[:, 1]) < R
+    pol = np.degrees(np.arctan2(np.hypot(pts[:, 0], pts[:, 1]), np.maximum(pts[:, 2], 0.0)))
+    fa = np.minimum(net.node_angle_deg[idx, idx], 180.0 - net.node_angle_deg[idx, idx])
+    axp.plot(pol[on], fa[on], "-", label="fishnet")
+    wp = res["well_posed"]
+    axp.plot(wp["polar_stations_deg"], wp["diagonal_angle_at_stations_deg"], "ks", ms=4,
+             label="FE at the stations")
+    axp.set_xlabel("deformed polar angle on the diagonal [deg]")
+    axp.set_ylabel("yarn angle [deg]")
+    axp.set_xlim(0.0, 90.0)
+    axp.legend(fontsize=8)
     g = res["diagonal_nodes"]
     pol = np.asarray(g["polar_angle_deg"])
     axg.plot(pol, np.asarray(g["gap_to_dome_m"]) * 1e3, "o", ms=3, label="FE diagonal nodes")

@@ -13,7 +13,8 @@ from ...bcs import facet_dofs
 from ...material import FabricMaterial
 from ...solvers.explicit import ExplicitDynamics, ExplicitInstability
 from .config import DrapeConfig
-from .measures import diagonal_node_gaps, dome_gaps, drape_measures, liftoff_polar_angle_deg
+from .measures import (diagonal_node_gaps, dome_gaps, drape_measures, fishnet_well_posed,
+                       liftoff_polar_angle_deg, well_posed)
 from .moulds import moulds
 from .plots import plots
 
@@ -164,6 +165,8 @@ class Drape:
             out["dome_gaps"] = dome_gaps(ref, cur, R, self.c)
             out["liftoff_polar_angle_deg"] = liftoff_polar_angle_deg(R, self.c, cfg.cavity_radius,
                                                                      cfg.gap)
+            out["well_posed"] = well_posed(ref, cur, out["diagonal"], out["diagonal_nodes"], R,
+                                           self.c)
             out["cells"] = {"reference": ref, "current": cur, "angle_deg": ang}
         out = self.comm.bcast(out, root=0)
         out["penetration_max_mm"] = {k: max(0.0, -g) * 1e3 for k, g in end.min_gap.items()}
@@ -193,7 +196,7 @@ def fishnet_results(cfg: DrapeConfig, fe_spacing_m: float):
            "equator_sampled_like_fe_deg": fishnet.fishnet_drape(
                side_m=cfg.blank_side_m, spacing_m=fe_spacing_m,
                dome_radius_m=cfg.dome_radius_m).equator_diagonal_cell_angle_deg(),
-           "fe_spacing_m": fe_spacing_m}
+           "fe_spacing_m": fe_spacing_m, "well_posed": fishnet_well_posed(net)}
     return net, res
 
 
@@ -219,6 +222,15 @@ def run(cfg: DrapeConfig, out, log) -> dict:
     cells = res.pop("cells")
     res["bare_assembly_ms"] = 1e3 * bare
     res["step_over_bare_assembly"] = res["time_per_step_ms"] / res["bare_assembly_ms"]
+    wp, kw = res["well_posed"], kin_res["well_posed"]
+    log("diagonal yarn angle at polar " + ", ".join(
+        f"{s:g}°: FE {a:.2f}° / fishnet {b:.2f}°" for s, a, b in zip(
+            wp["polar_stations_deg"], wp["diagonal_angle_at_stations_deg"],
+            kw["diagonal_angle_at_stations_deg"])))
+    log(f"dome-side equator: FE {wp['dome_side_equator_deg']:.2f}°, fishnet "
+        f"{kw['dome_side_equator_deg']:.2f}°; lift-off at polar {wp['liftoff_polar_angle_deg']:.1f}° "
+        f"(taut-sheet closed form {res['liftoff_polar_angle_deg']:.1f}°); corner draw-in FE "
+        f"{1e3 * wp['corner_draw_in_m']:.1f} mm, fishnet {1e3 * kw['corner_draw_in_m']:.1f} mm")
     log(f"FE: equator {res['equator_diagonal_angle_deg']:.2f} deg, apex {res['apex_angle_deg']:.2f} deg, "
         f"flange min {res['min_angle_flange_deg']:.2f} deg; {res['steps']} steps in {res['wall_time_s']:.1f} s "
         f"({res['time_per_step_ms']:.3f} ms/step, bare assembly {1e3 * bare:.3f} ms)")
