@@ -408,14 +408,15 @@ def test_full_drape_dry_fabric_bending_stays_above_the_window(comm):
 def test_well_posed_measures_of_synthetic_diagonals():
     """The measures that converge with the mesh, on closed forms: a yarn angle linear in the polar
     angle interpolates exactly at the stations; a quadratic one extrapolates exactly to the
-    equator from the last three points on the dome; a gap profile rising through 0.5 mm gives its
+    equator from the last three points on the dome (none when the sheet leaves it before 80°);
+    a gap profile rising through 0.5 mm gives its
     crossing; a corner moved 10 mm towards the axis draws in by 10 mm."""
     pol = np.linspace(2.0, 88.0, 30)
     a = 90.0 - 0.4 * pol
     assert HM.at_polar_angles(pol, a) == pytest.approx([90.0 - 0.4 * s for s in HM.POLAR_STATIONS_DEG])
     quad = 90.0 - 0.2 * pol - 0.003 * pol ** 2
-    on = pol < 70.0
-    assert HM.dome_side_equator_deg(pol, quad, on) == pytest.approx(90.0 - 18.0 - 0.003 * 8100.0)
+    assert HM.dome_side_equator_deg(pol, quad, pol < 85.0) == pytest.approx(90.0 - 18.0 - 0.003 * 8100.0)
+    assert math.isnan(HM.dome_side_equator_deg(pol, quad, pol < 70.0))   # off the dome from 70°
     gap = np.where(pol < 60.0, 1e-5, 1e-4 * (pol - 60.0))      # 0.5 mm at 65°
     assert HM.liftoff_polar_deg(pol, gap) == pytest.approx(65.0, abs=1e-9)
     assert math.isnan(HM.liftoff_polar_deg(pol, np.zeros_like(pol)))

@@ -144,14 +144,20 @@ def at_polar_angles(polar_deg, angle_deg, stations=POLAR_STATIONS_DEG) -> list:
             for s in stations]
 
 
-def dome_side_equator_deg(polar_deg, angle_deg, on_dome) -> float:
+#: the dome-side equator value needs the diagonal on the dome up to at least this polar angle
+EQUATOR_REACH_DEG = 80.0
+
+
+def dome_side_equator_deg(polar_deg, angle_deg, on_dome, reach_deg=EQUATOR_REACH_DEG) -> float:
     """The equator value taken as the fishnet's is (fishnet.FishnetDrape.equator_diagonal_angle_deg):
     the limit from the dome, a quadratic in polar angle through the last three diagonal points
     that lie on the dome, evaluated at 90° (the arc πR/2 from the apex). NaN with fewer than
-    three such points."""
+    three such points, or when the last lies below ``reach_deg`` (a sheet that leaves the dome
+    earlier has no dome-side value at the equator: an extrapolation over more than 10° would be
+    a guess)."""
     p, a, on = (np.asarray(x) for x in (polar_deg, angle_deg, on_dome))
     sel = np.flatnonzero(on & np.isfinite(a) & (p < 90.0))
-    if sel.size < 3:
+    if sel.size < 3 or p[sel].max() < reach_deg:
         return float("nan")
     sel = sel[np.argsort(p[sel])][-3:]
     coef = np.polyfit(p[sel] - 90.0, a[sel], 2)
