@@ -37,6 +37,14 @@ def _title(run):
             f"Δ = {s['conjugate_displacement_m'] * 1e3:.4g} mm")
 
 
+def _save(fig, out, name, files, suptitle=None):
+    """The figure, with its title, as out/name; its name appended to ``files``."""
+    if suptitle:
+        fig.suptitle(suptitle, fontsize=10)
+    post.save_figure(fig, Path(out) / name)
+    files.append(name)
+
+
 def plot_all(geometry, runs, out) -> list:
     """Fig. 6, Figs. 9b/10b and Fig. 11 analogues, and the load–angle curve (rank 0).
 
@@ -53,11 +61,8 @@ def plot_all(geometry, runs, out) -> list:
         _outline(ax, d["L"])
         _frame(ax, d, _title(r))
         ax.legend(loc="lower right", fontsize=7)
-    fig.suptitle(f"{geometry.name}: deformed shapes (Fig. 6 analogue)", fontsize=10)
-    fig.tight_layout()
-    files.append(f"{tag}_shapes.png")
-    fig.savefig(Path(out) / files[-1], dpi=110)
-    plt.close(fig)
+    _save(fig, out, f"{tag}_shapes.png", files,
+          f"{geometry.name}: deformed shapes (Fig. 6 analogue)")
     # Figs. 9b/10b: deformed mesh with the two material directions as arrows
     fig, axs = plt.subplots(1, len(data), figsize=(4.6 * len(data), 4.6), squeeze=False)
     for ax, d, r in zip(axs[0], data, runs):
@@ -72,11 +77,8 @@ def plot_all(geometry, runs, out) -> list:
         _frame(ax, d, _title(r) + f"\nangle between directions {d['angle'].min():.1f}–"
                                   f"{d['angle'].max():.1f}°")
         ax.legend(loc="lower right", fontsize=7)
-    fig.suptitle(f"{geometry.name}: material directions (Figs. 9b/10b analogue)", fontsize=10)
-    fig.tight_layout()
-    files.append(f"{tag}_directions.png")
-    fig.savefig(Path(out) / files[-1], dpi=110)
-    plt.close(fig)
+    _save(fig, out, f"{tag}_directions.png", files,
+          f"{geometry.name}: material directions (Figs. 9b/10b analogue)")
     # Fig. 11: strains along both directions as colour maps
     from matplotlib.collections import PolyCollection
     fig, axs = plt.subplots(len(data), 2, figsize=(9.2, 4.2 * len(data)), squeeze=False)
@@ -94,12 +96,8 @@ def plot_all(geometry, runs, out) -> list:
             kind = "log yarn strain" if d["law"] != "orthotropic" else "log strain"
             _frame(ax, d, f"{r.label}: {kind}, {nm}\ncell values in "
                           f"[{vals.min():.3g}, {vals.max():.3g}]")
-    fig.suptitle(f"{geometry.name}: strains along the yarns (Fig. 11 analogue; one colour scale)",
-                 fontsize=10)
-    fig.tight_layout()
-    files.append(f"{tag}_strains.png")
-    fig.savefig(Path(out) / files[-1], dpi=110)
-    plt.close(fig)
+    _save(fig, out, f"{tag}_strains.png", files,
+          f"{geometry.name}: strains along the yarns (Fig. 11 analogue; one colour scale)")
     # load vs centre yarn angle, FE and trellis closed form
     fig, ax = plt.subplots(figsize=(5.2, 3.8))
     th = np.linspace(min(r.theta_end for r in runs) - 2.0, 90.0, 200)
@@ -115,8 +113,5 @@ def plot_all(geometry, runs, out) -> list:
     ax.set_ylabel("edge traction p [N/m]")
     ax.set_title(f"{geometry.name}: load vs yarn angle", fontsize=10)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    files.append(f"{tag}_load_angle.png")
-    fig.savefig(Path(out) / files[-1], dpi=110)
-    plt.close(fig)
+    _save(fig, out, f"{tag}_load_angle.png", files)
     return files
