@@ -178,6 +178,18 @@ def mesh_geometry_dofmap(mesh) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------------------- gmsh
+def gmsh_initialize():
+    """gmsh.initialize() that leaves the process's SIGINT handler alone: gmsh 4.11 and later
+    (Debian 13) set SIGINT to its default action unless ``interruptible=False`` (and do not
+    restore it at finalize), which would end a run on Ctrl-C without closing its files;
+    gmsh 4.8 (Debian 12) has no such argument and touches no handler."""
+    import gmsh
+    try:
+        gmsh.initialize(interruptible=False)
+    except TypeError:
+        gmsh.initialize()
+
+
 def model_to_mesh(model, comm, rank: int, gdim: int, ghost_mode: str = "none"):
     """(mesh, cell_tags, facet_tags) from a gmsh model; collective: call on every rank.
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from fabric_dolfinx import meshes  # noqa: E402
+from fabric_dolfinx import compat, meshes  # noqa: E402
 
 
 def _value(text):
@@ -43,7 +43,7 @@ def main(argv=None) -> int:
     for name in a.names:
         mod = meshes.load_module(name)
         values = mod.validate(**params)          # a clear error before gmsh starts
-        gmsh.initialize()
+        compat.gmsh_initialize()
         gmsh.option.setNumber("General.Terminal", 0)
         try:
             gmsh.model.add(name)

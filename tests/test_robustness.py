@@ -141,10 +141,13 @@ def test_results_record_the_whole_config_the_command_line_and_the_versions(outdi
     import fabric_dolfinx
     assert res["versions"]["fabric_dolfinx"] == fabric_dolfinx.__version__
     assert isinstance(res["command_line"], list) and res["command_line"]
-    if (ROOT / ".git").exists():
+    import shutil
+    if (ROOT / ".git").exists() and shutil.which("git"):
         head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True,
                               text=True).stdout.strip()
         assert res["versions"]["git_commit"] == head
+    else:                                     # no checkout or no git: nothing to claim
+        assert res["versions"]["git_commit"] is None
 
 
 def test_a_failed_run_keeps_its_last_good_state(outdir):

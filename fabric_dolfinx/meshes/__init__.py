@@ -65,7 +65,7 @@ def specimen_mesh(name: str, comm=MPI.COMM_WORLD, rank: int = 0, gdim: int = Non
     import gmsh
     info, error = None, None
     if comm.rank == rank:
-        gmsh.initialize()
+        compat.gmsh_initialize()
         gmsh.option.setNumber("General.Terminal", 0)
         try:
             gmsh.model.add(name)
