@@ -18,10 +18,6 @@ import math
 
 from . import checks
 
-#: field kinds
-_KINDS = ("number", "integer", "choice", "boolean", "numbers", "pairs", "custom")
-
-
 def option(default, help: str, *, unit: str = "", lo=-math.inf, hi=math.inf, lo_open=False,
            hi_open=False, choices=None, integer=False, optional=False, numbers=False,
            pairs=False, parse=None, flag=None, cli=True):

@@ -6,8 +6,8 @@ Names carry their units: ``*_N`` newtons (yarn rigidities, forces per yarn), ``*
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
-from typing import Callable, Optional, Sequence, Union
+from dataclasses import dataclass, replace
+from typing import Callable, Union
 
 import numpy as np
 

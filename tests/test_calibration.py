@@ -15,7 +15,7 @@ from mpi4py import MPI
 from scipy.interpolate import PchipInterpolator
 
 from fabric_dolfinx import material_point, params as P
-from fabric_dolfinx.calibration import cli as fit_cli, data, energy, fitting, inverse
+from fabric_dolfinx.calibration import data, energy, fitting, inverse
 from fabric_dolfinx.cases import bias_extension as bx
 
 CSV = Path(__file__).resolve().parents[1] / "data" / "cao2008_fig38_bias_150x450.csv"

@@ -10,7 +10,6 @@ from mpi4py import MPI
 
 from fabric_dolfinx import compat, energies, meshes, params as P, tools as T
 from fabric_dolfinx.material import FabricMaterial
-from fabric_dolfinx.bcs import facet_dofs
 from fabric_dolfinx.solvers.explicit import ExplicitDynamics, ExplicitInstability, ToolContact
 
 RHO = 0.8

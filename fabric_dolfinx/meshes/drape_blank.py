@@ -17,8 +17,6 @@ symmetry), "edge_x" = 3 (x = L, free), "edge_y" = 4 (y = L, free).
 """
 from __future__ import annotations
 
-import math
-
 from .. import checks
 from ._common import physical_groups, structured_square, with_defaults
 

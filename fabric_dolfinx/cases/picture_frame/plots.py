@@ -1,8 +1,6 @@
 """The picture frame's chart: frame force against shear angle, FE and closed form (rank 0)."""
 from __future__ import annotations
 
-import numpy as np
-
 from ... import post
 
 

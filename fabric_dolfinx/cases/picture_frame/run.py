@@ -10,7 +10,7 @@ import ufl
 import dolfinx
 from mpi4py import MPI
 
-from ... import compat, interrupts, meshes, post
+from ... import compat, interrupts, meshes
 from ...material import FabricMaterial
 from ...solvers import SNESProblem, SolverFailure, solve_load_path, symmetric_solve
 from .config import FrameConfig
