@@ -116,12 +116,21 @@ class FormingOptions(Options):
                                   "below this (default none: Table 2)", unit="deg", lo=0.0,
                                   hi=90.0, lo_open=True, hi_open=True, optional=True)
     gravity: bool = option(True, "gravity (9.81 m/s² down)")
+    holder_mass_factor: float = option(0.0, "blank holder: 0 = massless, its height solved "
+                                       "every step for the exact force; else a rigid ring of "
+                                       "this many times the (mass-scaled) sheet over its "
+                                       "footprint, moving with the upper face like a press "
+                                       "cushion, its force ramped up with the tool's speed "
+                                       "(>= 1 keeps the stable step's estimate)", lo=0.0, hi=1e4)
     frames: int = option(10, "XDMF frames over the run (0: none)", integer=True, lo=0, hi=10_000)
     max_steps: int = option(10_000_000, "the most explicit steps a run may take: a run whose "
                             "stroke and hold need more at the initial stable step is refused "
                             "before it starts", integer=True, lo=1, hi=10**9)
 
     def check(self):
+        if 0.0 < self.holder_mass_factor < 1.0:
+            raise ValueError(f"holder_mass_factor must be 0 (massless) or in [1, 1e4] (a "
+                             f"lighter ring outruns the stable step), got {self.holder_mass_factor}")
         if self.form == "incremental" and self.compression != "full":
             raise ValueError(f"form incremental needs compression full (the stored yarn forces "
                              f"follow the published law), got compression {self.compression!r}")
@@ -148,10 +157,13 @@ class Press:
     blank_z_m: float
 
 
-def plan_footprint(points, triangles, resolution_m=5e-4):
+def plan_footprint(points, triangles, resolution_m=5e-4, grow=1):
     """footprint(xy (m, 2)) -> bool: whether points lie in the plan projection of a surface's
     facets, looked up in a raster of ``resolution_m`` [m] pixels made once (matplotlib's
-    TriFinder at the pixels' centres): the footprint's edge is resolved to a pixel."""
+    TriFinder at the pixels' centres), grown by ``grow`` pixels: the edge errs outward, by at
+    most ``grow`` + 1 pixels, so a node on it counts as inside (a holder's footprint must reach
+    every node the die's face touches: a node the die pushes with nothing under it is kicked
+    off the flange)."""
     from matplotlib.tri import Triangulation
     P = np.asarray(points, dtype=float)
     Tr = np.asarray(triangles)
@@ -162,14 +174,19 @@ def plan_footprint(points, triangles, resolution_m=5e-4):
     flat = np.where((cross > 0)[keep, None], Tr[keep], Tr[keep][:, [0, 2, 1]])
     finder = Triangulation(P[:, 0], P[:, 1], flat).get_trifinder()
     h = checks.number("resolution_m", resolution_m, 1e-6, size, unit="m")
-    lo = P[:, :2].min(axis=0)
-    n = np.ceil((P[:, :2].max(axis=0) - lo) / h).astype(int) + 1
+    pad = (int(grow) + 1) * h                                # room to grow, and round-off
+    lo = P[:, :2].min(axis=0) - pad
+    n = np.ceil((P[:, :2].max(axis=0) + pad - lo) / h).astype(int) + 1
     if n.prod() > 5e7:
         raise ValueError(f"resolution_m: {h} m gives {n.prod():.3g} pixels over the footprint; "
                          "give a coarser one")
     gx, gy = np.meshgrid(lo[0] + (np.arange(n[0]) + 0.5) * h, lo[1] + (np.arange(n[1]) + 0.5) * h,
                          indexing="ij")
     raster = (finder(gx.ravel(), gy.ravel()) >= 0).reshape(n)
+    if grow:
+        from scipy.ndimage import binary_dilation
+        raster = binary_dilation(raster, structure=np.ones((3, 3), dtype=bool),
+                                 iterations=int(grow))
 
     def inside(xy):
         ij = np.floor((np.asarray(xy, dtype=float) - lo) / h).astype(np.int64)
@@ -272,6 +289,7 @@ class ExplicitForming:
             min_dt_ratio=cfg.min_dt_ratio, contact_margin_m=contact_margin_m,
             bending_rigidity_Nm=mat.facet_bending_Nm,
             bending_frequency_factor=energies.HINGE_FREQUENCY_FACTOR)
+        self._weigh_holders(contacts, cfg)
         self.stroke_s = stroke_s
         self.t_end = stroke_s + cfg.hold
         need = self.t_end / self.ex.dt
@@ -282,6 +300,21 @@ class ExplicitForming:
                              "mass_scaling, or raise max_steps")
         self.angle_q = mat.qmap.function((), "yarn_angle_deg")
         self.angle_c = mat.qmap.compile(mat.yarn_angle_deg())
+
+    def _weigh_holders(self, contacts, cfg):
+        """Blank holders become rigid bodies of holder_mass_factor × the sheet's mass over
+        their footprint (the whole sheet's if none is over it), their force ramped up over the
+        tools' speed ramp."""
+        if cfg.holder_mass_factor <= 0:
+            return
+        ex = self.ex
+        for tc in contacts:
+            h = tc.tool
+            if isinstance(h, T.BlankHolder) and h.mass is None:
+                over = h.in_footprint(ex.positions()[:, :2])
+                m = self.comm.allreduce(float(ex.m[over].sum()), op=MPI.SUM)
+                h.set_mass(cfg.holder_mass_factor * (m if m > 0 else ex.total_mass),
+                           force_ramp_s=cfg.ramp)
 
     def progress(self, r):
         """The log line of a record (every 20th record)."""

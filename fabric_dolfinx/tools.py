@@ -561,10 +561,11 @@ class RoundedCavityBlock(Shape):
 
 # ------------------------------------------------------------------ force-controlled holder
 class BlankHolder(RigidTool):
-    """Force-controlled blank holder: a rigid flat ring under the sheet, outside ``inner_radius_m``
-    (distance from the z axis) or over ``footprint`` (a plan region), pressing the sheet up against a flat face at height
-    ``face_z(t)`` [m] moving at ``face_velocity(t)`` [m/s] (the upper mould's underside) with a
-    constant total force ``force_N`` [N] (a quarter model carries a quarter of the press force).
+    """Force-controlled blank holder: a rigid flat ring under the sheet, outside
+    ``inner_radius_m`` (distance from the z axis) or over ``footprint`` (a plan region),
+    pressing the sheet up against a flat face at height ``face_z(t)`` [m] moving at
+    ``face_velocity(t)`` [m/s] (the upper mould's underside) with a constant total force
+    ``force_N`` [N] (a quarter model carries a quarter of the press force).
 
     The ring's height z_h is not prescribed: at every call it is solved so that the penalty
     forces on the nodes inside its footprint sum to ``force_N`` (Σ k_i·max(0, z_h + offset − z_i)
@@ -573,12 +574,22 @@ class BlankHolder(RigidTool):
     penalty penetrations on both sides of the fabric; with no sheet left in its footprint it
     touches nothing) and never sinks below ``floor_z`` [m] (flush with the base; on that stop its
     force is below F). In-plane it is at rest; its vertical velocity is the rate of its solved
-    height (for the tool work)."""
+    height (for the tool work).
+
+    With ``mass_kg`` (or :meth:`set_mass`) the ring is a rigid body instead, moved by the same
+    leapfrog as the sheet in the frame of the upper face (a press cushion: it follows the
+    face's prescribed motion, so its inertia adds no force when the face speeds up or slows
+    down): M·ẅ = F(t) − Σ f_i,z for its height w = z − z_face, F ramped up over
+    ``force_ramp_s`` with 3s² − 2s³ (undamped: a dashpot against the upper face adds force
+    wherever the sheet between thins). The massless ring holds the force exactly but jumps to
+    the lowest node of a rattling flange with all of it; the rigid one moves smoothly but its
+    force rings about F (docs/forming.md compares the two)."""
     #: the sheet can be squeezed between this tool and another (doubles the contact frequency)
     squeezes_sheet = True
 
     def __init__(self, name, face_z, face_velocity, inner_radius_m, force_N, friction=0.0,
-                 comm=None, floor_z=0.0, tol=1e-10, max_iter=50, footprint=None):
+                 comm=None, floor_z=0.0, tol=1e-10, max_iter=50, footprint=None,
+                 mass_kg=None, force_ramp_s=0.0):
         super().__init__(name, HalfSpace((0.0, 0.0, 0.0), (0.0, 0.0, 1.0)), friction=friction)
         self.face_z, self.face_velocity = face_z, face_velocity
         #: footprint(xy (m, 2)) -> bool (m,): the nodes over the ring (default: beyond the
@@ -593,14 +604,46 @@ class BlankHolder(RigidTool):
         self.z = None                 # current ring height [m]
         self._prev = self._last = None    # (t, z) of the last two solves at distinct times
         self.iterations = 0           # Newton iterations of the last solve
+        self.mass = None if mass_kg is None else check_positive("mass_kg", mass_kg)
+        self.force_ramp = check_positive("force_ramp_s", force_ramp_s, allow_zero=True)
+        # rigid ring: height w below the upper face [m], its rate vz [m/s] (v^{n−½}) and
+        # acceleration [m/s²], the time and step of the last advance, on a stop (+1 face, −1 floor)
+        self.w, self.vz, self._a, self._t, self._dtp, self._stop = None, 0.0, 0.0, None, 0.0, 0
+
+    def set_mass(self, mass_kg, force_ramp_s=None):
+        """Make the ring a rigid body of ``mass_kg`` [kg], its force ramped up over
+        ``force_ramp_s`` [s] (None: unchanged); before the first contact."""
+        if self.z is not None:
+            raise RuntimeError("BlankHolder.set_mass: the ring has already been placed")
+        self.mass = check_positive("mass_kg", mass_kg)
+        if force_ramp_s is not None:
+            self.force_ramp = check_positive("force_ramp_s", force_ramp_s, allow_zero=True)
+
+    def applied_force(self, t):
+        """The force pressing the ring up at time t [N] (ramped over force_ramp_s)."""
+        if self.force_ramp > 0 and t < self.force_ramp:
+            s = max(float(t), 0.0) / self.force_ramp
+            return self.force * s * s * (3.0 - 2.0 * s)
+        return self.force
+
+    def in_footprint(self, xy):
+        """bool (m,): the plan points xy (m, 2) [m] over the ring."""
+        xy = np.asarray(xy, dtype=float)
+        if self.footprint is not None:
+            return np.asarray(self.footprint(xy), dtype=bool)
+        return np.hypot(xy[:, 0], xy[:, 1]) >= self.inner_radius
 
     def translation(self, t):
         z = self.z if self.z is not None else -math.inf
         return np.array([0.0, 0.0, z])
 
     def velocity(self, t):
-        """Ring velocity [m/s]: vertical, the backward difference of its last two solved heights
-        (the face's velocity before the second solve)."""
+        """Ring velocity [m/s]: vertical; a rigid ring's at t_n (the face's + ẇ^{n−½} +
+        ½Δt·a^n), a massless one's the backward difference of its last two solved heights (the
+        face's velocity before the second solve)."""
+        if self.mass is not None:
+            vf = float(self.face_velocity(t)[2])
+            return np.array([0.0, 0.0, vf + self.vz + 0.5 * self._dtp * self._a])
         if self._prev is None or self._last is None or self._last[0] <= self._prev[0]:
             return np.asarray(self.face_velocity(t), dtype=float)
         (t0, z0), (t1, z1) = self._prev, self._last
@@ -654,18 +697,56 @@ class BlankHolder(RigidTool):
             self._last = (t, z)
         return z
 
+    def advance(self, z_nodes, offset, t):
+        """The rigid ring's height [m] at t: placed touching the lowest node in its footprint at
+        the first call, then one leapfrog step per new t of its height w below the upper face
+        (Collective)."""
+        t = float(t)
+        face = float(self.face_z(t))
+        if self.z is None:
+            lo = self._min(float(z_nodes.min()) - offset if z_nodes.size else math.inf)
+            self.w = min(lo - face, -offset) if math.isfinite(lo) else -offset
+            self._t, self._stop = t, 1 if self.w >= -offset else 0
+        elif t > self._t:
+            dt = t - self._t
+            self.vz += self._a * 0.5 * (self._dtp + dt)
+            self.w += self.vz * dt
+            self._stop = 0
+            if self.w >= -offset:                    # on the upper face: it moves with it
+                self.w, self.vz, self._stop = -offset, min(self.vz, 0.0), 1
+            if self.floor_z is not None and face + self.w <= self.floor_z:   # on its stop
+                self.w, self._stop = self.floor_z - face, -1
+                self.vz = max(self.vz, -float(self.face_velocity(t)[2]))
+            self._t, self._dtp = t, dt
+        self.z = face + self.w
+        return self.z
+
+    def _react(self, fz_on_sheet, t):
+        """The rigid ring's acceleration relative to the upper face at t from the force it puts
+        on the sheet (local sum)."""
+        a = (self.applied_force(t) - float(self._sum(fz_on_sheet))) / self.mass
+        # on the face or the stop, the push into it is taken up there
+        self._a = min(a, 0.0) if self._stop > 0 else max(a, 0.0) if self._stop < 0 else a
+
     def contact(self, x, v, t, stiffness, offset, slip_velocity, stick_limit=None):
         x = np.asarray(x, dtype=float)
         m = x.shape[0]
         k_all = np.asarray(stiffness, dtype=float)
         if k_all.shape != (m,):
             k_all = np.broadcast_to(k_all, (m,))
-        if self.footprint is not None:
-            inside = np.asarray(self.footprint(x[:, :2]), dtype=bool).nonzero()[0]
-        else:
-            inside = (np.hypot(x[:, 0], x[:, 1]) >= self.inner_radius).nonzero()[0]
+        inside = self.in_footprint(x[:, :2]).nonzero()[0]
         z_in = x[:, 2][inside]
-        self.solve_height(z_in, k_all[inside], offset, t)
+        if self.mass is None:
+            self.solve_height(z_in, k_all[inside], offset, t)
+        else:
+            self.advance(z_in, offset, t)
+        c = self._contact_in(x, v, t, k_all, offset, slip_velocity, stick_limit, inside, z_in, m)
+        if self.mass is not None:
+            self._react(float(c.normal_pen[:, 2].sum()) if c.index.size else 0.0, t)
+        return c
+
+    def _contact_in(self, x, v, t, k_all, offset, slip_velocity, stick_limit, inside, z_in, m):
+        """The contact of the nodes ``inside`` the footprint with the ring at its height."""
         # contact of the nodes in the footprint only; the others feel nothing (gap: +inf, not
         # stored: the result keeps the gaps of the footprint's nodes). RigidTool.contact on the
         # footprint, written out for the flat ring (normal +z, through z_h): the same values

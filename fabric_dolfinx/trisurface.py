@@ -172,6 +172,8 @@ class TriangulatedShape(Shape):
         self._bin_facets()
         self._coarse_bound()
         self._ray_crossings()
+        self._state_or_empty = (self._state if self._state is not None
+                                else np.zeros(0, dtype=np.int8))
 
     # ------------------------------------------------------------------ checks and orientation
     @staticmethod
@@ -347,7 +349,7 @@ class TriangulatedShape(Shape):
         i1 = np.floor((tmax - lo) / h - 0.5).astype(np.int64)
         n3 = np.maximum(i1 - i0 + 1, 0)
         per = n3.prod(axis=1)
-        cells, facets = [], []
+        cells, facets, gaps = [], [], []
         start = 0
         bounds = np.cumsum(per)
         while start < len(per):
@@ -363,13 +365,17 @@ class TriangulatedShape(Shape):
             centre = lo + (ijk + 0.5) * h
             slab = np.abs(np.einsum("ij,ij->i", centre - self._a[f], self.face_normals[f])) <= r
             f, ijk, centre = f[slab], ijk[slab], centre[slab]
-            keep = _squared_distances(centre, self._F.take(f, axis=0))[0] <= r * r
+            d2 = _squared_distances(centre, self._F.take(f, axis=0))[0]
+            keep = d2 <= r * r
             ijk = ijk[keep]
             cells.append(ijk[:, 0] + nx * (ijk[:, 1] + ny * ijk[:, 2]))
             facets.append(f[keep].astype(np.int32))
+            gaps.append(d2[keep])
             start = stop
         cid, fid = np.concatenate(cells), np.concatenate(facets)
-        order = np.argsort(cid, kind="stable")
+        # a cell's candidates nearest its centre first: the search's first distance is then
+        # tight and the bounding spheres skip most of the others
+        order = np.lexsort((np.concatenate(gaps), cid))
         cid, self._cand = cid[order], fid[order]
         self._near, first = np.unique(cid, return_index=True)
         self._offsets = np.append(first, cid.size)
@@ -436,10 +442,23 @@ class TriangulatedShape(Shape):
 
     # ------------------------------------------------------------------------------- queries
     def _query(self, p):
-        """(d, q, N, exact): signed distance (m,), closest points and normals of the exact
-        points (k, 3), and the bool mask of the exact points."""
-        p = np.asarray(p, dtype=float)
+        """(d, q, N, exact): signed distance (m,), closest points and normals (m, 3; valid
+        where exact) and the bool mask of the exact points."""
+        p = np.ascontiguousarray(p, dtype=float)
         m = len(p)
+        if self.kernel == "numba":
+            d, exact, q, N = trisurface_kernel.query_near(
+                p, self._origin, self.cell_m, self._shape, self._state_or_empty, self._near,
+                self._offsets, self._cand, self._F, self._S, self._pn, self._reach,
+                1e-12 * self.extent_m)
+            far = np.flatnonzero(~exact)
+            if far.size:
+                d[far] = trisurface_kernel.far_bounds(
+                    p.take(far, axis=0), self._origin, self.cell_m, self._shape,
+                    self._state_or_empty, self._box_lo, self._box_hi, self._hc, self._cshape,
+                    self._edt, self._edt_slack, self.exact_band_m, self._zspan, self._keys,
+                    self.solid == "above")
+            return d, q, N, exact
         ijk = self._cells(p)
         nx, ny, nz = self._shape
         inbox = np.all((ijk >= 0) & (ijk < self._shape), axis=1)
@@ -456,32 +475,27 @@ class TriangulatedShape(Shape):
             near = inbox & (self._near[pos] == cid)
         d = np.empty(m)
         idx = np.flatnonzero(near)
-        q = N = np.zeros((0, 3))
+        q, N = np.zeros((m, 3)), np.zeros((m, 3))
         exact = np.zeros(m, dtype=bool)
         if idx.size:
             s, e = self._offsets[pos[idx]], self._offsets[pos[idx] + 1]
-            cnt = e - s
             pp = p.take(idx, axis=0)
-            if self.kernel == "numba":
-                fw, wbw, wcw, featw = trisurface_kernel.nearest_facets(
-                    pp, s, e, self._cand, self._F, self._S)
-                Fw = self._F.take(fw, axis=0)
-            else:
-                fw, wbw, wcw, featw, Fw = self._nearest_numpy(pp, s, cnt)
-            q = Fw[:, 0:3] + wbw[:, None] * Fw[:, 3:6] + wcw[:, None] * Fw[:, 6:9]
-            N = self._pn[fw, featw]
-            r = pp - q
+            fw, wbw, wcw, featw, Fw = self._nearest_numpy(pp, s, e - s)
+            qw = Fw[:, 0:3] + wbw[:, None] * Fw[:, 3:6] + wcw[:, None] * Fw[:, 6:9]
+            Nw = self._pn[fw, featw]
+            r = pp - qw
             dist = np.sqrt(np.einsum("ij,ij->i", r, r))      # from q: no cancellation
-            sign = np.where(np.einsum("ij,ij->i", r, N) >= 0, 1.0, -1.0)
+            sign = np.where(np.einsum("ij,ij->i", r, Nw) >= 0, 1.0, -1.0)
             # the candidates hold every facet within reach − |p − centre| of p: exact below it
             centre = self._origin + (ijk[idx] + 0.5) * self.cell_m
             ok = dist <= self._reach - np.linalg.norm(p[idx] - centre, axis=1)
             d[idx] = sign * dist
-            exact[idx[ok]] = True
-            q, N = q[ok], N[ok]
-            rr = r[ok]
+            ex = idx[ok]
+            exact[ex] = True
             L = dist[ok]
-            N = np.where((L > 1e-12 * self.extent_m)[:, None], rr * (sign[ok] / np.where(L > 0, L, 1.0))[:, None], N)
+            q[ex] = qw[ok]
+            N[ex] = np.where((L > 1e-12 * self.extent_m)[:, None],
+                             r[ok] * (sign[ok] / np.where(L > 0, L, 1.0))[:, None], Nw[ok])
         far = np.flatnonzero(~exact)
         if far.size:
             known = None if state is None else state[far]
@@ -547,29 +561,30 @@ class TriangulatedShape(Shape):
         """(d, n): signed distance [m] (exact within exact_band_m, elsewhere a lower bound of
         |d| with the exact sign) and the outward normal (exact within the band; ±z elsewhere)."""
         d, _, N, exact = self._query(p)
-        n = np.zeros((len(d), 3))
-        n[:, 2] = np.where(d >= 0, 1.0, -1.0)
-        n[exact] = N
-        return d, n
+        return d, self._normals(N, exact, d)
+
+    @staticmethod
+    def _normals(N, exact, d):
+        """N where exact, else ±z by the sign of d (in place)."""
+        off = ~exact
+        if off.any():
+            N[off] = 0.0
+            N[off, 2] = np.where(d[off] >= 0, 1.0, -1.0)
+        return N
 
     def closest_point(self, p):
         """Closest points (m, 3) [m] on the surface; NaN off the exact band."""
         _, q, _, exact = self._query(p)
-        out = np.full((len(exact), 3), np.nan)
-        out[exact] = q
-        return out
+        q[~exact] = np.nan
+        return q
 
     def sdf(self, p):
         return self._query(p)[0]
 
     def sdf_context(self, p):
         d, _, N, exact = self._query(p)
-        return d, (N, np.cumsum(exact) - 1, exact, d)
+        return d, (N, exact, d)
 
     def normal_at(self, context, idx):
-        N, rank, exact, d = context
-        out = np.zeros((len(idx), 3))
-        out[:, 2] = np.where(d[idx] >= 0, 1.0, -1.0)
-        ex = exact[idx]
-        out[ex] = N[rank[idx][ex]]
-        return out
+        N, exact, d = context
+        return self._normals(N.take(idx, axis=0), exact.take(idx), d.take(idx))

@@ -91,9 +91,8 @@ def test_double_dome_demo_runs_to_the_end(outdir, monkeypatch):
     fe = res["fe"]
     assert res["status"] == "complete"
     assert max(fe["penetration_max_mm"].values()) < 0.1
-    # 4.8 % measured serially (Debian 12), 7.8 % on 2 ranks (Debian 13) and at the default
-    # mesh: the double dome's balance misses the drape's 5 % (docs/forming.md, open)
-    assert fe["energy_balance_rel_tool_work"] < 0.10
+    # 1.1 % measured on 2 ranks (0.89 % serially); the drape's bound is 5 %
+    assert fe["energy_balance_rel_tool_work"] < 0.05
     assert fe["kinetic_over_internal_end"] < 1e-2
     lines = {k: np.array(v["shear_deg"], dtype=float) for k, v in fe["lines"].items()}
     assert np.nanmax(lines["short_axis"]) < 5.0 and np.nanmax(lines["long_axis"]) < 10.0

@@ -15,10 +15,11 @@ QUICK = dict(spacing_m=0.012, tool_facet_m=0.005, mass_scaling=100.0, hold=0.01,
 
 
 def test_double_dome_same_on_serial_copy(comm):
-    """The distributed run and a serial copy per rank agree over the first 200 steps (die and
-    holder clamping the flange, the blank bending over the punch): 6e-7 relative measured on 2
-    ranks. Later the flange nodes, which start exactly on the die's face, switch contact on
-    round-off and the paths part (4 % in the tool work at 400 steps)."""
+    """The distributed run and a serial copy per rank agree over the first 400 steps (die and
+    holder clamping the flange, the blank bending over the punch): 7e-7 relative measured on 2
+    ranks (5e-8 at 200 steps). Later the paths part on round-off, amplified by the contacts
+    switching (9e-4 at 800 steps, O(1) in the small figures by 1600; the formed part agrees
+    within 0.11° RMS on the lines between 1 and 2 ranks: docs/forming.md)."""
     cfg = DoubleDomeConfig(**QUICK)
     fab = cfg.fabric()
     punch, die, footprint = tools(cfg, fab.thickness_m)
@@ -26,8 +27,50 @@ def test_double_dome_same_on_serial_copy(comm):
     for c in (comm, MPI.COMM_SELF):
         m = PressForming(cfg, fab, punch, die, footprint, c,
                          contact_margin_m=meshed_contact_margin_m(), holder_floor_z_m=0.0)
-        h = m.ex.run(m.t_end, max_steps=200)[-1]
+        h = m.ex.run(m.t_end, max_steps=400)[-1]
         assert h.penalty > 0 and h.friction > 0 and abs(h.tool_force["die"][2]) > 1.0
         out.append([h.internal, h.kinetic, h.tool_work, h.friction, h.damping, h.penalty,
                     h.tool_force["die"][2], h.t])
     assert np.allclose(out[0], out[1], rtol=1e-5, atol=1e-12)
+
+
+def _over(points, triangles, xy):
+    """Whether plan points xy lie over the facets (exact barycentric test, every facet)."""
+    P, T = points[:, :2], triangles
+    inside = np.zeros(len(xy), dtype=bool)
+    for k in range(0, len(T), 2000):
+        a, b, c = (P[T[k:k + 2000, j]] for j in range(3))
+        e1, e2 = b - a, c - a
+        det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+        ok = np.abs(det) > 1e-14
+        a, e1, e2, det = a[ok], e1[ok], e2[ok], det[ok]
+        r = xy[:, None, :] - a[None]
+        s = (r[..., 0] * e2[:, 1] - r[..., 1] * e2[:, 0]) / det
+        t = (e1[:, 0] * r[..., 1] - e1[:, 1] * r[..., 0]) / det
+        inside |= np.any((s >= -1e-12) & (t >= -1e-12) & (s + t <= 1 + 1e-12), axis=1)
+    return inside
+
+
+def test_holder_footprint_reaches_every_point_under_the_die_face():
+    """The holder presses wherever the die's flat face is over its plane: every plan point over
+    both (an exact test of their facets) is in its footprint, the rows of the default blank's
+    lattice included (one lies 0.23 mm beyond the ridge's foot; a node there that the die pushes
+    with nothing under it is kicked off the flange and feeds the flange's chatter)."""
+    from fabric_dolfinx.cases.double_dome.geometry import tool_meshes
+    from fabric_dolfinx.forming import press
+    cfg = DoubleDomeConfig(tool_facet_m=0.005, holder_force=200.0)
+    fab = cfg.fabric()
+    punch, die, footprint = tools(cfg, fab.thickness_m)
+    pr = press(punch, die, fab.thickness_m, speed_m_per_s=1.0, ramp_s=0.01, punch_friction=0.2,
+               die_friction=0.2, holder_footprint=footprint, holder_force_N=200.0)
+    m = tool_meshes(cfg.dims(), cfg.tool_facet_m, tools=("die", "holder"))
+    (Pd, Td), (Ph, Th) = m["die"], m["holder"]
+    flat = np.all(np.abs(Pd[Td, 2] - Pd[:, 2].min()) <= 1e-9, axis=1)
+    h = DoubleDomeConfig().spacing_m
+    gx, gy = np.meshgrid(np.arange(0.0, 0.2351, h), np.arange(0.0, 0.1351, h), indexing="ij")
+    rng = np.random.default_rng(4)
+    xy = np.concatenate([np.column_stack([gx.ravel(), gy.ravel()]),
+                         rng.uniform((0, 0), (0.235, 0.135), (20000, 2))])
+    both = _over(Pd, Td[flat], xy) & _over(Ph, Th, xy)
+    assert both.sum() > 1000
+    assert np.all(pr.holder.in_footprint(xy[both]))

@@ -243,3 +243,59 @@ def test_blank_holder_bad_input():
         T.BlankHolder("h", lambda t: 0.0, lambda t: (0, 0, 0), 0.1, -1.0)
     with pytest.raises(ValueError, match="inner_radius_m"):
         T.BlankHolder("h", lambda t: 0.0, lambda t: (0, 0, 0), 0.0, 1.0)
+
+
+def test_rigid_blank_holder_oscillates_as_a_mass_on_springs():
+    """A rigid ring of mass M under a constant force F, placed touching N fixed nodes of
+    stiffness k: M·z̈ = F − N·k·(z − z_t), so z − z_t = (F/K)(1 − cos ωt), ω = √(K/M), K = N·k
+    (closed form); the leapfrog follows it to O((ω·Δt)²) and keeps ½Mż² + ½K·pen² − F·pen."""
+    N, k, M, F, off = 20, 400.0, 0.5, 3.0, 0.01
+    x = np.column_stack([np.linspace(1.2, 2.0, N), np.zeros(N), np.full(N, 0.5)])
+    h = T.BlankHolder("holder", lambda t: 1.0, lambda t: (0.0, 0.0, 0.0), 1.0, F, floor_z=-10.0,
+                      mass_kg=M)
+    K = N * k
+    w = math.sqrt(K / M)
+    dt = 2 * math.pi / w / 200
+    z_t = 0.5 - off
+    zs, vs, ts, energy = [], [], [], []
+    for n in range(401):                                     # two periods
+        t = n * dt
+        c = h.contact(x, np.zeros_like(x), t, np.full(N, k), off, 1e-3)
+        pen = h.z - z_t
+        assert c.normal_force[:, 2].sum() == pytest.approx(K * max(pen, 0.0), rel=1e-9, abs=1e-10 * F)
+        vz = h.velocity(t)[2]
+        zs.append(pen), vs.append(vz), ts.append(t)
+        energy.append(0.5 * M * vz ** 2 + 0.5 * K * pen ** 2 - F * pen)
+    ts, zs, vs = map(np.asarray, (ts, zs, vs))
+    amp = F / K
+    assert np.max(np.abs(zs - amp * (1 - np.cos(w * ts)))) < 2e-3 * amp
+    assert np.max(np.abs(vs - amp * w * np.sin(w * ts))) < 2e-3 * amp * w
+    assert np.ptp(energy) < 1e-3 * F * amp
+    with pytest.raises(RuntimeError, match="already been placed"):
+        h.set_mass(1.0)
+
+
+def test_rigid_blank_holder_ramp_cap_floor_and_bad_mass():
+    off = 0.01
+    h = T.BlankHolder("h", lambda t: 1.0 - 0.5 * t, lambda t: (0.0, 0.0, -0.5), 1.0, 2.0,
+                      floor_z=0.0, mass_kg=1.0, force_ramp_s=0.1)
+    assert h.applied_force(0.0) == 0.0 and h.applied_force(0.05) == pytest.approx(1.0)
+    assert h.applied_force(0.2) == 2.0
+    # nothing in its footprint: it starts at the cap (face − offset) and moves with the face
+    far = np.array([[0.2, 0.0, 0.5]])
+    for n in range(5):
+        h.contact(far, np.zeros((1, 3)), 0.2 + 0.01 * n, np.array([1.0]), off, 1e-3)
+    assert h.z == pytest.approx(1.0 - 0.5 * 0.24 - off)
+    assert h.velocity(0.24)[2] <= -0.5 + 1e-12
+    # pulled down by a node it cannot hold (a sheet pushed below the floor): on its stop
+    g = T.BlankHolder("g", lambda t: 1.0, lambda t: (0.0, 0.0, 0.0), 1.0, 1.0, floor_z=0.4,
+                      mass_kg=1e-3)
+    for n in range(50):
+        x = np.array([[1.5, 0.0, 0.5 - 0.01 * n]])
+        g.contact(x, np.zeros((1, 3)), 0.01 * n, np.array([1e4]), off, 1e-3)
+        assert g.z >= 0.4
+    assert g.z == 0.4 and g.velocity(0.49)[2] >= -1e-9
+    with pytest.raises(ValueError, match="mass_kg"):
+        T.BlankHolder("h", lambda t: 0.0, lambda t: (0, 0, 0), 0.1, 1.0, mass_kg=-1.0)
+    with pytest.raises(ValueError, match="force_ramp_s"):
+        T.BlankHolder("h", lambda t: 0.0, lambda t: (0, 0, 0), 0.1, 1.0, force_ramp_s=-1.0)

@@ -259,3 +259,11 @@ def test_compiled_and_numpy_searches_agree(sphere):
     x = u * (R + np.random.default_rng(10).uniform(-3e-3, 3e-3, len(u)))[:, None]
     (da, na), (db, nb) = a.distance(x), b.distance(x)
     assert np.allclose(da, db, atol=1e-15, rtol=0) and np.allclose(na, nb, atol=1e-12)
+    # the compiled query's closest points and the contact's normals of a subset, the same
+    qa, qb = a.closest_point(x), b.closest_point(x)
+    assert np.array_equal(np.isnan(qa), np.isnan(qb)) and np.isfinite(qa).any()
+    assert np.allclose(qa[np.isfinite(qa)], qb[np.isfinite(qb)], atol=1e-15, rtol=0)
+    idx = np.flatnonzero(np.abs(da) < 1e-3)[::3]
+    (sa, ca), (sb, cb) = a.sdf_context(x), b.sdf_context(x)
+    assert np.allclose(sa, sb, atol=1e-15, rtol=0)
+    assert np.allclose(a.normal_at(ca, idx), b.normal_at(cb, idx), atol=1e-12)
