@@ -1,12 +1,10 @@
-"""The nearest facet of every point among its candidates, compiled with numba when it is there
-(Debian's python3-numba): one pass per point over its candidate facets, a bounding-sphere test
-before the exact point–triangle distance. :mod:`trisurface` falls back to its numpy path without
-numba (the same facets to round-off). ``nearest_facets(p, start, stop, cand, F, S)`` ->
-(facet, wb, wc, feature) per point; ``query_near`` does a whole query's exact part (cell,
-sign, nearest facet, closest point, normal) in the same pass, ``far_bounds`` the bound and sign
-off the band. F: packed facets (a, ab, ac,
-ab·ab, ab·ac, ac·ac), S: bounding spheres (centroid, radius); the regions as
-``trisurface._regions`` numbers them.
+"""A query of a triangulated surface, compiled with numba when it is there (Debian's
+python3-numba); :mod:`trisurface` falls back to its numpy path without numba (the same facets
+to round-off). ``query_near`` does a whole query's exact part in one pass per point: its cell,
+the cell's sign, the nearest of its candidate facets (a bounding-sphere test before the exact
+point–triangle distance), the closest point and the normal; ``far_bounds`` the lower bound and
+the sign off the band. F: packed facets (a, ab, ac, ab·ab, ab·ac, ac·ac), S: bounding spheres
+(centroid, radius); the regions as ``trisurface._regions`` numbers them.
 """
 from __future__ import annotations
 
@@ -62,18 +60,6 @@ def _nearest_one(px, py, pz, start, stop, cand, F, S):
         if r2 < best:
             best, bf, bwb, bwc, bft = r2, f, wb, wc, ft
     return bf, bwb, bwc, bft
-
-
-def _nearest_facets(p, start, stop, cand, F, S):
-    k = p.shape[0]
-    facet = np.empty(k, dtype=np.int64)
-    wbs = np.empty(k)
-    wcs = np.empty(k)
-    feats = np.empty(k, dtype=np.int8)
-    for i in range(k):
-        facet[i], wbs[i], wcs[i], feats[i] = _nearest_one(p[i, 0], p[i, 1], p[i, 2], start[i],
-                                                          stop[i], cand, F, S)
-    return facet, wbs, wcs, feats
 
 
 def _query_near(p, origin, h, shape, state, near, offsets, cand, F, S, pn, reach, tiny):
@@ -168,8 +154,7 @@ def _far_bounds(p, origin, h, shape, state, box_lo, box_hi, hc, cshape, edt, sla
 
 if AVAILABLE:
     _nearest_one = numba.njit(cache=True, nogil=True, inline="always")(_nearest_one)
-    nearest_facets = numba.njit(cache=True, nogil=True)(_nearest_facets)
     query_near = numba.njit(cache=True, nogil=True)(_query_near)
     far_bounds = numba.njit(cache=True, nogil=True)(_far_bounds)
 else:
-    nearest_facets = query_near = far_bounds = None
+    query_near = far_bounds = None
