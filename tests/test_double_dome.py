@@ -1,6 +1,7 @@
 """The double-dome benchmark case: 1 rank = a serial copy over its first steps (the demo's run to
 the end: tests/test_demos.py; the geometry's own tests: tests/test_double_dome_geometry.py)."""
 import numpy as np
+import pytest
 from mpi4py import MPI
 
 from fabric_dolfinx.cases.double_dome.config import DoubleDomeConfig
@@ -74,3 +75,24 @@ def test_holder_footprint_reaches_every_point_under_the_die_face():
     both = _over(Pd, Td[flat], xy) & _over(Ph, Th, xy)
     assert both.sum() > 1000
     assert np.all(pr.holder.in_footprint(xy[both]))
+
+
+def test_rigid_holder_ring_closes_the_energy_balance(comm):
+    """``holder_mass_factor`` 2 on the quick double dome: the ring, a rigid body of twice the
+    mass-scaled flange over its footprint, moves with the die; the run ends at rest with the
+    energy balanced (measured 0.36 % serially, 0.03 % on 2 ranks; the massless ring 0.89 % /
+    1.1 %). On the violent quick hemisphere drape (4 m/s, 20 mm cells) the heavy ring strikes a
+    few nodes and penetrates 1.1 mm on 2 ranks: it is an option for flat, clamped flanges."""
+    cfg = DoubleDomeConfig(**QUICK, holder_mass_factor=2.0)
+    fab = cfg.fabric()
+    punch, die, footprint = tools(cfg, fab.thickness_m)
+    m = PressForming(cfg, fab, punch, die, footprint, comm,
+                     contact_margin_m=meshed_contact_margin_m(), holder_floor_z_m=0.0)
+    over = m.holder.in_footprint(m.ex.positions()[:, :2])
+    assert m.holder.mass == pytest.approx(
+        2.0 * comm.allreduce(float(m.ex.m[over].sum()), op=MPI.SUM), rel=1e-12)
+    m.run()
+    res = m.solver_results()
+    assert res["energy_balance_rel_tool_work"] < 0.01
+    assert res["kinetic_over_internal_end"] < 2e-3
+    assert max(res["penetration_max_mm"].values()) < 0.1

@@ -202,17 +202,8 @@ def test_quick_drape_blank_holder_holds_the_set_force(comm):
     assert comm.allreduce(d.holder.iterations, op=MPI.MAX) <= 10
 
 
-def test_quick_drape_rigid_holder_ring(comm):
-    """``holder_mass_factor`` 2: the ring is a rigid body of twice the mass-scaled flange, moving
-    with the upper face: the energy balance closes (measured 0.04 % of the tool work; the
-    massless ring 0.23 %). Its force is not the set force: on this coarse flange the wrinkles
-    push it down and it hits its stop (0–1.1 kN, median 224 N against 300 N)."""
-    d = H.Drape(args(**QUICK, holder_mass_factor=2.0), comm)
-    flange = d.holder.in_footprint(d.ex.positions()[:, :2])
-    m_flange = comm.allreduce(float(d.ex.m[flange].sum()), op=MPI.SUM)
-    assert d.holder.mass == pytest.approx(2.0 * m_flange, rel=1e-12)
-    end = d.ex.run(d.t_end, record_every=100)[-1]
-    assert end.tool_work > 0 and abs(end.balance) < 0.01 * end.tool_work
+def test_holder_mass_factor_between_0_and_1_is_refused():
+    """A ring lighter than the flange outruns the stable step's estimate (docs/forming.md)."""
     with pytest.raises(ValueError, match="holder_mass_factor"):
         args(holder_mass_factor=0.5)
 
