@@ -34,7 +34,8 @@ orientation whatever the cell numbering. On a structured right-triangle grid a c
 curvature κ about a yarn axis kinks the edges along that axis by κ·a and no others: E = ½·B·κ²
 per area exactly. Symmetry planes: a facet on the plane with unit normal e shares its hinge with
 the mirror cell, whose normal is the reflection of n; a half model keeps half of that hinge,
-∫ (B/h)·(n·e)² ds with h = 2A/|F|.
+∫ (B/h)·(n·e)² ds with h = 2A/|F|. The in-plane yarn bending keeps half of the kink of each
+yarn with its mirror image there in the same way (:func:`surface_yarn_bending_energy`).
 
 The facet integrals couple each cell to its neighbours: they widen the tangent's stencil (about
 4× per solve at 40×40 quads) and need, in parallel, a mesh that ghosts cells across shared
@@ -110,7 +111,8 @@ def yarn_bending_energy(u, directions, rigidity_Nm):
     return E
 
 
-def surface_yarn_bending_energy(u, rigidity_Nm, t1=(1.0, 0.0, 0.0), t2=(0.0, 1.0, 0.0)):
+def surface_yarn_bending_energy(u, rigidity_Nm, t1=(1.0, 0.0, 0.0), t2=(0.0, 1.0, 0.0),
+                                symmetry=()):
     """UFL form [J] of the yarns' in-plane (geodesic) bending on a surface.
 
     With t = F·d/|F·d| the yarn tangent and b = n × t the in-plane binormal on each side of a
@@ -120,8 +122,14 @@ def surface_yarn_bending_energy(u, rigidity_Nm, t1=(1.0, 0.0, 0.0), t2=(0.0, 1.0
 
         E_g = Σ_i Σ_interior facets ∫_F (B / h_F) · ½·sin² φ_g dS.
 
-    For small φ_g it is :func:`yarn_bending_energy` on a flat sheet. No term on symmetry edges
-    (a yarn may kink there: natural boundary). t1, t2 : the yarn reference directions."""
+    For small φ_g it is :func:`yarn_bending_energy` on a flat sheet. t1, t2 : the yarn
+    reference directions; symmetry : (ds of a symmetry edge, unit normal e of its plane) pairs.
+
+    A symmetry edge is a facet shared with the mirror cell, where a yarn meets its own mirror
+    image t⁻ = 2(t·e)e − t; with the mirrored normal, sin φ_g = 2(t·e)·n·(t × e) (zero for a
+    yarn across the plane at a right angle or along it), and a half model keeps half of that
+    facet's energy, ∫ (B/h)·¼·sin² φ_g ds with h = 2A/|F|. Without it the yarns crossing the
+    plane could turn there for free (a natural edge), which a symmetric full sheet forbids."""
     B = check_rigidity(rigidity_Nm)
     mesh = u.function_space.mesh
     t1, t2 = ufl.as_vector(t1), ufl.as_vector(t2)
@@ -132,6 +140,12 @@ def surface_yarn_bending_energy(u, rigidity_Nm, t1=(1.0, 0.0, 0.0), t2=(0.0, 1.0
     for t in _unit_tangents(u, (t1, t2)):
         s = 0.5 * ufl.dot(n("+") + n("-"), ufl.cross(t("+"), t("-")))
         E = E + (B / h) * 0.5 * s ** 2 * dS
+    A, Fa = ufl.CellVolume(mesh), ufl.FacetArea(mesh)
+    for ds, e in symmetry:
+        e = ufl.as_vector(e)
+        for t in _unit_tangents(u, (t1, t2)):
+            s = 2.0 * ufl.dot(t, e) * ufl.dot(n, ufl.cross(t, e))
+            E = E + B / (2.0 * A / Fa) * 0.25 * s ** 2 * ds
     return E
 
 

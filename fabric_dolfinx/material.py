@@ -148,7 +148,8 @@ class FabricMaterial(_StateMaterial):
     yarn_bending_Nm : in-plane yarn bending rigidity B [N·m] >= 0; yarn_bending_form "kink" (a
         plane or flat sheet) or "geodesic" (a curved surface: the kink in the tangent plane only).
     bending_Nm : the sheet's out-of-plane (hinge) bending rigidity [N·m] >= 0, surfaces only;
-        bending_symmetry : (ds of a symmetry edge, unit normal of its plane) pairs.
+        bending_symmetry : (ds of a symmetry edge, unit normal of its plane) pairs, where the
+        hinge and the geodesic yarn bending keep half of the kink with the mirror image.
     compression : "full" (the law), "none" or "softened" (warp and weft compression times
         ``softening`` in [0, 1]); the total form only.
     The facet energies' forms [J] are ``self.facet_energies``; internal_work includes their
@@ -268,7 +269,8 @@ class FabricMaterial(_StateMaterial):
             out.append(energies.hinge_bending_energy(u, self.bending_Nm, t1, t2, symmetry))
         if self.yarn_bending_Nm > 0.0:
             if yarn_bending_form == "geodesic":
-                out.append(energies.surface_yarn_bending_energy(u, self.yarn_bending_Nm, t1, t2))
+                out.append(energies.surface_yarn_bending_energy(u, self.yarn_bending_Nm, t1, t2,
+                                                                symmetry))
             else:
                 out.append(energies.yarn_bending_energy(u, (a0, b0), self.yarn_bending_Nm))
         return tuple(out)

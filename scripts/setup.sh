@@ -213,9 +213,9 @@ run_tests() {
   # Under mpirun, pytest's output goes through a pseudo-terminal: ask for colour only if ours is one.
   [[ -t 1 ]] && color=yes
 
-  say "tests (serial): $PY -m pytest tests"
+  say "tests (serial): $PY -m pytest tests --durations=20"
   local t0=$SECONDS
-  timeout -k 30 "$TEST_TIMEOUT" "$PY" -m pytest tests || rc_serial=$?
+  timeout -k 30 "$TEST_TIMEOUT" "$PY" -m pytest tests --durations=20 || rc_serial=$?
   say "tests (serial): $(pytest_status "$rc_serial") ($((SECONDS - t0)) s)"
 
   # On $NPROCS ranks: rank 0 prints (-q), the other ranks write to $LOGDIR/mpi-rankN.log.

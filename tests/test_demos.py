@@ -91,7 +91,7 @@ def test_double_dome_demo_runs_to_the_end(outdir, monkeypatch):
     fe = res["fe"]
     assert res["status"] == "complete"
     assert max(fe["penetration_max_mm"].values()) < 0.1
-    # 1.1 % measured on 2 ranks (0.89 % serially); the drape's bound is 5 %
+    # 1.05 % measured on 2 ranks (1.30 % serially); the drape's bound is 5 %
     assert fe["energy_balance_rel_tool_work"] < 0.05
     assert fe["kinetic_over_internal_end"] < 1e-2
     lines = {k: np.array(v["shear_deg"], dtype=float) for k, v in fe["lines"].items()}

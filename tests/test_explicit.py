@@ -263,6 +263,65 @@ def test_in_plane_yarn_bending_sees_only_the_geodesic_kink(comm):
             energies.hinge_bending_energy(u, bad)
 
 
+def _symmetry_edges(mesh, axes):
+    """[(ds of the edge x_axis = 0, its plane's unit normal)] for each axis in ``axes``."""
+    fdim = mesh.topology.dim - 1
+    mesh.topology.create_connectivity(fdim, mesh.topology.dim)
+    facets = [dolfinx.mesh.locate_entities_boundary(mesh, fdim, lambda x, k=k: np.isclose(x[k], 0.0))
+              for k in axes]
+    idx = np.concatenate(facets).astype(np.int32)
+    val = np.concatenate([np.full(len(f), i + 1, dtype=np.int32) for i, f in enumerate(facets)])
+    order = np.argsort(idx, kind="stable")
+    tags = dolfinx.mesh.meshtags(mesh, fdim, idx[order], val[order])
+    ds = ufl.Measure("ds", domain=mesh, subdomain_data=tags, metadata={"quadrature_degree": 1})
+    return [(ds(i + 1), tuple(float(j == k) for j in range(3))) for i, k in enumerate(axes)]
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+def test_symmetry_edges_keep_half_the_kink_with_the_mirror(comm, axis):
+    """On a quarter sheet (edges x = 0, y = 0 on symmetry planes), closed forms per edge of
+    length L, cells of altitude a over it:
+    - a rigid tilt by θ about the edge: the hinge with the mirror kinks by 2θ, half of it is
+      (B/a)·sin²θ·L (the interior hinges store nothing);
+    - a homogeneous shear turning the yarns that cross the edge by α = atan γ: each meets its
+      mirror at a kink of 2α, half of ½·(B/a)·sin² 2α·L is (B/a)·γ²/(1 + γ²)²·L; the yarns
+      along the edge and every interior facet store nothing;
+    - without the symmetry edge both are zero, and the other edge adds nothing when the
+      deformation is symmetric about its plane."""
+    B, side, n = 0.1, 0.08, 16
+    sm, V, u, mat, L, U = make(comm, n=n, side=side, bending=B)
+    a_cell, L_edge = side / 2 / n, side / 2
+    sym = _symmetry_edges(sm.mesh, [axis])
+    both = _symmetry_edges(sm.mesh, [0, 1])
+    forms = {k: [compat.form(energies.hinge_bending_energy(u, B, symmetry=s)),
+                 compat.form(energies.surface_yarn_bending_energy(u, B, symmetry=s))]
+             for k, s in (("none", ()), ("one", sym), ("both", both))}
+
+    def energies_of(key):
+        return [comm.allreduce(dolfinx.fem.assemble_scalar(f), op=MPI.SUM) for f in forms[key]]
+    X = V.tabulate_dof_coordinates()[:, :3]
+    a = u.x.array.reshape(-1, 3)
+    other = 1 - axis
+    # tilt about the edge (rotation about the in-plane axis `other`): x_axis → (cos θ, sin θ)
+    th = 0.3
+    a[:] = 0.0
+    a[:, axis] = X[:, axis] * (math.cos(th) - 1.0)
+    a[:, 2] = X[:, axis] * math.sin(th)
+    hinge, yarn = energies_of("one")
+    assert hinge == pytest.approx(B / a_cell * math.sin(th) ** 2 * L_edge, rel=1e-10)
+    assert abs(yarn) < 1e-12 * hinge
+    assert max(abs(e) for e in energies_of("none")) < 1e-12 * hinge
+    assert energies_of("both")[0] == pytest.approx(hinge, rel=1e-10)   # symmetric about the other
+    # shear: the yarns across the edge turn by α, the ones along it stay
+    g = 0.4
+    a[:] = 0.0
+    a[:, other] = g * X[:, axis]
+    hinge, yarn = energies_of("one")
+    assert yarn == pytest.approx(B / a_cell * g ** 2 / (1 + g ** 2) ** 2 * L_edge, rel=1e-10)
+    assert abs(hinge) < 1e-12 * yarn
+    assert max(abs(e) for e in energies_of("none")) < 1e-12 * yarn
+
+
 def test_shell_bending_rigidity_is_the_laws_stress_through_the_thickness(comm):
     """B_shell·κ equals the moment of the law's stress under ε = κ·z, integrated through c."""
     from fabric_dolfinx import law

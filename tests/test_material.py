@@ -77,7 +77,6 @@ def _solve_shear_stretch(comm, form, n=4):
     mat = FabricMaterial(mesh, p, u, form=form)
     v = ufl.TestFunction(V)
     R = mat.internal_work(v)
-    fdim = 1
     Vx, _ = V.sub(0).collapse()
 
     def dofs(f):

@@ -19,15 +19,18 @@ def test_pareto_front_of_known_points():
     assert sorted(study.pareto(pts)) == [0, 1, 3, 4]
 
 
-@pytest.mark.serial
-def test_quick_study_has_passing_and_failing_runs_per_scene(tmp_path):
+#: the drape's quick grid runs its default drape (about a minute serially): behind the marker
+SLOW_QUICK_SCENES = ("hemisphere-drape",)
+
+
+def _quick_study(tmp_path, scenes):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    cmd = [sys.executable, "-m", "fabric_dolfinx", "study", "--out", str(tmp_path)]
+    cmd = [sys.executable, "-m", "fabric_dolfinx", "study", "--out", str(tmp_path),
+           "--scenes", ",".join(scenes)]
     r = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=600)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     rows = list(csv.DictReader(open(tmp_path / "study.csv")))
-    scenes = [n for n in registry() if n in grids.GRIDS]
-    assert scenes
+    assert {row["scene"] for row in rows} == set(scenes)
     for s in scenes:
         st = {row["status"] for row in rows if row["scene"] == s}
         assert "ok" in st and st - {"ok"}, (s, st)
@@ -37,6 +40,21 @@ def test_quick_study_has_passing_and_failing_runs_per_scene(tmp_path):
     r2 = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=600)
     assert r2.returncode == 0 and "skip (done)" in r2.stdout
     assert len(list(csv.DictReader(open(tmp_path / "study.csv")))) == len(rows)
+
+
+@pytest.mark.serial
+def test_quick_study_has_passing_and_failing_runs_per_scene(tmp_path):
+    scenes = [n for n in registry() if n in grids.GRIDS and n not in SLOW_QUICK_SCENES]
+    assert scenes
+    _quick_study(tmp_path, scenes)
+
+
+@pytest.mark.serial
+@pytest.mark.slow
+@pytest.mark.parametrize("scene", SLOW_QUICK_SCENES)
+def test_quick_study_of_a_long_scene(tmp_path, scene):
+    assert scene in grids.GRIDS and scene in registry()
+    _quick_study(tmp_path, [scene])
 
 
 def test_cli_defaults_are_the_cheapest_configuration_meeting_the_goal():

@@ -29,6 +29,13 @@ class DoubleDomeConfig(PressOptions):
     tool_facet_m: float = option(0.002, "facet size of the meshed tools", unit="m", lo=5e-4,
                                  hi=0.02)
     hold: float = option(0.02, "hold after closing", unit="s", lo=0.0, hi=10.0, lo_open=True)
+    #: not in the paper's law, a regulariser (docs/forming.md, "The double dome"): without it the
+    #: yarns that cross a symmetry plane buckle in the sheet's plane at the scale of a 2.25 mm
+    #: blank (its first row of cells shears 20–29° where the 0/90 symmetry says 0); 0.01 N·m
+    #: moves the default blank's lines by at most 0.23° RMS
+    yarn_bending: float = option(0.01, "in-plane (geodesic) bending rigidity of the yarns "
+                                 "(energies.surface_yarn_bending_energy; 0: the paper's law)",
+                                 unit="N·m", lo=0.0, hi=1e3)
 
     def check(self):
         super().check()
