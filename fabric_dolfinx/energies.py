@@ -136,14 +136,15 @@ def surface_yarn_bending_energy(u, rigidity_Nm, t1=(1.0, 0.0, 0.0), t2=(0.0, 1.0
     n = current_normal(u, t1, t2)
     h = facet_height(mesh)
     dS = _dS(mesh)
+    tangents = list(_unit_tangents(u, (t1, t2)))
     E = 0
-    for t in _unit_tangents(u, (t1, t2)):
+    for t in tangents:
         s = 0.5 * ufl.dot(n("+") + n("-"), ufl.cross(t("+"), t("-")))
         E = E + (B / h) * 0.5 * s ** 2 * dS
     A, Fa = ufl.CellVolume(mesh), ufl.FacetArea(mesh)
     for ds, e in symmetry:
         e = ufl.as_vector(e)
-        for t in _unit_tangents(u, (t1, t2)):
+        for t in tangents:
             s = 2.0 * ufl.dot(t, e) * ufl.dot(n, ufl.cross(t, e))
             E = E + B / (2.0 * A / Fa) * 0.25 * s ** 2 * ds
     return E

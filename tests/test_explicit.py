@@ -263,18 +263,11 @@ def test_in_plane_yarn_bending_sees_only_the_geodesic_kink(comm):
             energies.hinge_bending_energy(u, bad)
 
 
-def _symmetry_edges(mesh, axes):
-    """[(ds of the edge x_axis = 0, its plane's unit normal)] for each axis in ``axes``."""
-    fdim = mesh.topology.dim - 1
-    mesh.topology.create_connectivity(fdim, mesh.topology.dim)
-    facets = [dolfinx.mesh.locate_entities_boundary(mesh, fdim, lambda x, k=k: np.isclose(x[k], 0.0))
-              for k in axes]
-    idx = np.concatenate(facets).astype(np.int32)
-    val = np.concatenate([np.full(len(f), i + 1, dtype=np.int32) for i, f in enumerate(facets)])
-    order = np.argsort(idx, kind="stable")
-    tags = dolfinx.mesh.meshtags(mesh, fdim, idx[order], val[order])
-    ds = ufl.Measure("ds", domain=mesh, subdomain_data=tags, metadata={"quadrature_degree": 1})
-    return [(ds(i + 1), tuple(float(j == k) for j in range(3))) for i, k in enumerate(axes)]
+def _symmetry_edges(sm, axes):
+    """[(ds of the blank's symmetry edge x_axis = 0, its plane's unit normal)] for each axis."""
+    ds = ufl.Measure("ds", domain=sm.mesh, subdomain_data=sm.facet_tags,
+                     metadata={"quadrature_degree": 1})
+    return [(ds(sm.tags["sym_" + "xy"[k]]), tuple(float(j == k) for j in range(3))) for k in axes]
 
 
 @pytest.mark.parametrize("axis", [0, 1])
@@ -291,8 +284,8 @@ def test_symmetry_edges_keep_half_the_kink_with_the_mirror(comm, axis):
     B, side, n = 0.1, 0.08, 16
     sm, V, u, mat, L, U = make(comm, n=n, side=side, bending=B)
     a_cell, L_edge = side / 2 / n, side / 2
-    sym = _symmetry_edges(sm.mesh, [axis])
-    both = _symmetry_edges(sm.mesh, [0, 1])
+    sym = _symmetry_edges(sm, [axis])
+    both = _symmetry_edges(sm, [0, 1])
     forms = {k: [compat.form(energies.hinge_bending_energy(u, B, symmetry=s)),
                  compat.form(energies.surface_yarn_bending_energy(u, B, symmetry=s))]
              for k, s in (("none", ()), ("one", sym), ("both", both))}
