@@ -16,12 +16,35 @@ from dataclasses import dataclass
 import numpy as np
 from mpi4py import MPI
 
+from . import contact_kernel as CK
 from .checks import positive as check_positive
+
+#: how contact is computed: compiled (numba, for tools whose shape has a ``program``), numpy,
+#: or the first of them that is installed
+KERNELS = ("auto", "numba", "numpy")
 
 
 def _rows(a, idx):
     """a[idx] for the rows of a 2D array (``take``: the same values, several times faster)."""
     return a.take(idx, axis=0)
+
+
+def _kernel(kernel):
+    if kernel not in KERNELS:
+        raise ValueError(f"kernel must be one of {KERNELS}, got {kernel!r}")
+    if kernel == "numba" and not CK.AVAILABLE:
+        raise ValueError("kernel 'numba' needs numba (Debian: apt install python3-numba)")
+    return ("numba" if CK.AVAILABLE else "numpy") if kernel == "auto" else kernel
+
+
+def _per_node(a, m):
+    """A scalar or (m,) per-node value as a contiguous float (m,) array."""
+    a = np.asarray(a, dtype=float)
+    if a.ndim == 0:
+        return np.full(m, float(a))
+    if a.shape != (m,):
+        raise ValueError(f"per-node values must be a scalar or of shape ({m},), got {a.shape}")
+    return np.ascontiguousarray(a)
 
 
 def _vec3(name, v):
@@ -60,6 +83,11 @@ class Shape:
         read-only (may be a broadcast view)."""
         return self.distance(context[idx])[1]
 
+    def program(self):
+        """(rows, op) of :mod:`contact_kernel` giving this shape's signed distance and normals,
+        or None (the contact then takes the numpy path)."""
+        return None
+
     def __or__(self, other):
         return Union(self, other)
 
@@ -85,6 +113,9 @@ class Sphere(Shape):
         n[L == 0] = (0.0, 0.0, 1.0)
         d = L - self.radius
         return (-d, -n) if self.inverted else (d, n)
+
+    def program(self):
+        return CK.ball_row(self.radius, self.centre, self.inverted)[None, :], CK.UNION
 
     def sdf(self, p):
         return self.sdf_context(p)[0]
@@ -139,6 +170,9 @@ class HalfSpace(Shape):
 
     def normal_at(self, context, idx):
         return self._normal_row.repeat(len(idx), axis=0)
+
+    def program(self):
+        return CK.half_space_row(self.point, self.normal)[None, :], CK.UNION
 
 
 class Box(Shape):
@@ -213,9 +247,21 @@ class _Combination(Shape):
         self.shapes = shapes
         self.lipschitz = all(getattr(sh, "lipschitz", False) for sh in shapes)
 
+    _op = None
+
     @staticmethod
     def _better(d_new, d):
         raise NotImplementedError
+
+    def program(self):
+        """The members' rows under this combination, when every member is one primitive."""
+        rows = []
+        for s in self.shapes:
+            prog = s.program()
+            if prog is None or prog[0].shape[0] != 1:
+                return None
+            rows.append(prog[0])
+        return np.ascontiguousarray(np.vstack(rows)), self._op
 
     def distance(self, p):
         d, n = self.shapes[0].distance(p)
@@ -268,6 +314,7 @@ class _Combination(Shape):
 class Union(_Combination):
     """Solid union: d = min of the members' distances, normal of the nearest member."""
     _name = "Union"
+    _op = CK.UNION
 
     @staticmethod
     def _better(d_new, d):
@@ -277,6 +324,7 @@ class Union(_Combination):
 class Intersection(_Combination):
     """Solid intersection: d = max of the members' distances, normal of the farthest member."""
     _name = "Intersection"
+    _op = CK.INTERSECTION
 
     @staticmethod
     def _better(d_new, d):
@@ -397,7 +445,8 @@ class ContactForces:
 class RigidTool:
     """A rigid shape moving by ``motion`` with Coulomb friction ``friction`` (μ ≥ 0)."""
 
-    def __init__(self, name, shape, friction=0.0, motion=None, initial_offset=(0.0, 0.0, 0.0)):
+    def __init__(self, name, shape, friction=0.0, motion=None, initial_offset=(0.0, 0.0, 0.0),
+                 kernel="auto"):
         if not hasattr(shape, "distance"):
             raise ValueError("shape must provide distance(points) -> (d, n)")
         self.name = str(name)
@@ -405,13 +454,32 @@ class RigidTool:
         self.friction = check_positive("friction", friction, allow_zero=True)
         self.motion = motion if motion is not None else Fixed()
         self.initial_offset = _vec3("initial_offset", initial_offset)
+        self.kernel = _kernel(kernel)
+        prog = getattr(shape, "program", None)
+        #: the shape as rows for the compiled contact, or None (the numpy path)
+        self._program = prog() if self.kernel == "numba" and callable(prog) else None
+        if self.kernel == "numba" and self._program is None and kernel == "numba":
+            raise ValueError(f"kernel 'numba': the shape {type(shape).__name__} has no program "
+                             "(balls and half-spaces, or one union or intersection of them)")
+        self._all = None                             # arange of the last node count
+        self._at = self._vt = (None, None)           # (t, translation), (t, velocity)
 
     def translation(self, t):
-        """Tool translation [m] from its shape's frame at time t."""
-        return self.initial_offset + self.motion.position(t)
+        """Tool translation [m] from its shape's frame at time t (read-only; the last time's
+        value is kept: a step asks for it several times)."""
+        if t != self._at[0]:
+            tr = self.initial_offset + self.motion.position(t)
+            tr.flags.writeable = False
+            self._at = (t, tr)
+        return self._at[1]
 
     def velocity(self, t):
-        return self.motion.velocity(t)
+        """Tool velocity [m/s] at time t (read-only, kept as the translation is)."""
+        if t != self._vt[0]:
+            vt = np.array(self.motion.velocity(t), dtype=float)
+            vt.flags.writeable = False
+            self._vt = (t, vt)
+        return self._vt[1]
 
     @property
     def gap_bounded_by_motion(self) -> bool:
@@ -426,9 +494,10 @@ class RigidTool:
         """Signed distance [m] and outward normal of points x (m, 3) to the tool at time t."""
         return self.shape.distance(np.asarray(x, dtype=float) - self.translation(t))
 
-    def contact(self, x, v, t, stiffness, offset, slip_velocity, stick_limit=None):
+    def contact(self, x, v, t, stiffness, offset, slip_velocity, stick_limit=None, nodes=None):
         """Penalty normal force and regularised Coulomb friction on nodes x (m, 3) with velocity
-        v (m, 3) at time t.
+        v (m, 3) at time t; ``nodes``: only those of the m (the result's gaps are theirs,
+        ``gap_index``).
 
         stiffness : penalty stiffness per node [N/m] (scalar or (m,)); offset : the contact
         surface stands ``offset`` [m] off the tool (half the fabric thickness); slip_velocity :
@@ -436,6 +505,18 @@ class RigidTool:
         m/Δt per node [kg/s]: |f_t| is capped at (m/Δt)·|v_t|, the force that stops the relative
         sliding within one explicit step (so friction never reverses it: stable for any ε)."""
         x = np.asarray(x, dtype=float)
+        if self._program is not None:
+            return self._compiled(x, v, t, stiffness, offset, slip_velocity, stick_limit, nodes)
+        if nodes is not None:                        # the subset, then its numbering undone
+            nodes = np.asarray(nodes, dtype=np.int64)
+            sl = stick_limit
+            if sl is not None and np.ndim(sl):
+                sl = np.asarray(sl, dtype=float)[nodes]
+            k = stiffness if not np.ndim(stiffness) else np.asarray(stiffness, dtype=float)[nodes]
+            c = self.contact(_rows(x, nodes), _rows(np.asarray(v, dtype=float), nodes), t, k,
+                             offset, slip_velocity, stick_limit=sl)
+            return ContactForces(nodes[c.index], c.normal_pen, c.friction_pen, c.gap,
+                                 c.penalty_energy, gap_index=nodes, num_nodes=x.shape[0])
         xs = x - self.translation(t)
         shape = self.shape
         if hasattr(shape, "sdf_context"):
@@ -450,6 +531,26 @@ class RigidTool:
         n = shape.normal_at(ctx, pen) if hasattr(shape, "normal_at") else shape.distance(xs[pen])[1]
         fn, fric, energy = self._forces(pen, g[pen], n, v, t, stiffness, slip_velocity, stick_limit)
         return ContactForces(pen, fn, fric, g, energy)
+
+    def _compiled(self, x, v, t, stiffness, offset, slip_velocity, stick_limit, nodes):
+        """:meth:`contact` in one compiled pass (contact_kernel)."""
+        m = x.shape[0]
+        k = _per_node(stiffness, m)
+        sl = None if stick_limit is None else _per_node(stick_limit, m)
+        if nodes is None:
+            if self._all is None or self._all.shape[0] != m:
+                self._all = np.arange(m, dtype=np.int64)
+            idx = self._all
+        else:
+            idx = np.ascontiguousarray(nodes, dtype=np.int64)
+        index, fn, fric, f, gap, energy = CK.contact(
+            np.ascontiguousarray(x), np.ascontiguousarray(v, dtype=float), idx,
+            self.translation(t), self._program, offset, k, sl, self.friction, slip_velocity,
+            np.asarray(self.velocity(t), dtype=float))
+        c = (ContactForces(index, fn, fric, gap, energy) if nodes is None else
+             ContactForces(index, fn, fric, gap, energy, gap_index=idx, num_nodes=m))
+        c.__dict__["_force_pen"] = f
+        return c
 
     def _forces(self, pen, gp, n, v, t, stiffness, slip_velocity, stick_limit):
         """Penalty and friction forces (p, 3) and penalty energy on the penetrating nodes ``pen``
@@ -589,8 +690,9 @@ class BlankHolder(RigidTool):
 
     def __init__(self, name, face_z, face_velocity, inner_radius_m, force_N, friction=0.0,
                  comm=None, floor_z=0.0, tol=1e-10, max_iter=50, footprint=None,
-                 mass_kg=None, force_ramp_s=0.0):
-        super().__init__(name, HalfSpace((0.0, 0.0, 0.0), (0.0, 0.0, 1.0)), friction=friction)
+                 mass_kg=None, force_ramp_s=0.0, kernel="auto"):
+        super().__init__(name, HalfSpace((0.0, 0.0, 0.0), (0.0, 0.0, 1.0)), friction=friction,
+                         kernel=kernel)
         self.face_z, self.face_velocity = face_z, face_velocity
         #: footprint(xy (m, 2)) -> bool (m,): the nodes over the ring (default: beyond the
         #: inner radius from the z axis)
@@ -664,21 +766,32 @@ class BlankHolder(RigidTool):
 
     def solve_height(self, z_nodes, k, offset, t):
         """Ring height z_h [m] for nodes at heights z_nodes (in the footprint) of stiffness k."""
-        cap = float(self.face_z(t)) - offset
         zc = z_nodes - offset                        # ring height at which node i is touched
+
+        def sums(z):
+            kact = np.where(zc < z, k, 0.0)
+            return float(kact @ (z - zc)), float(kact.sum())
+
+        return self._newton(sums, lambda: (float(zc.min()) if zc.size else math.inf,
+                                           float(k.max()) if k.size else 0.0), offset, t)
+
+    def _newton(self, sums, bounds, offset, t):
+        """The ring height for the local sums(z) = (Σ k_i·(z − zc_i), Σ k_i) over the nodes a ring
+        at z touches, and bounds() = (min zc_i, max k_i) over the footprint (local values)."""
+        cap = float(self.face_z(t)) - offset
         z = cap if self.z is None else min(self.z, cap)
         self.iterations = 0
         for it in range(self.max_iter):
-            kact = np.where(zc < z, k, 0.0)
-            g, dg = self._sum((float(kact @ (z - zc)), float(kact.sum())))
+            g, dg = self._sum(sums(z))
             g -= self.force
             self.iterations = it + 1
             if dg == 0.0:                            # no node touched: rise to the lowest one
-                lo = self._min(float(zc.min()) if zc.size else math.inf)
+                lo_loc, kmax_loc = bounds()
+                lo = self._min(lo_loc)
                 if not math.isfinite(lo) or lo >= cap:
                     z = cap                          # nothing in the footprint below the cap
                     break
-                kmax = -self._min(-float(k.max()) if k.size else -0.0)
+                kmax = -self._min(-kmax_loc)
                 z = min(lo + self.force / kmax, cap)  # the lowest node is then in contact
                 continue
             if abs(g) <= self.tol * self.force:
@@ -728,9 +841,13 @@ class BlankHolder(RigidTool):
         # on the face or the stop, the push into it is taken up there
         self._a = min(a, 0.0) if self._stop > 0 else max(a, 0.0) if self._stop < 0 else a
 
-    def contact(self, x, v, t, stiffness, offset, slip_velocity, stick_limit=None):
+    def contact(self, x, v, t, stiffness, offset, slip_velocity, stick_limit=None, nodes=None):
+        if nodes is not None:
+            raise ValueError("BlankHolder.contact finds its own footprint: nodes must be None")
         x = np.asarray(x, dtype=float)
         m = x.shape[0]
+        if self._program is not None:
+            return self._compiled_ring(x, v, t, stiffness, offset, slip_velocity, stick_limit)
         k_all = np.asarray(stiffness, dtype=float)
         if k_all.shape != (m,):
             k_all = np.broadcast_to(k_all, (m,))
@@ -741,6 +858,25 @@ class BlankHolder(RigidTool):
         else:
             self.advance(z_in, offset, t)
         c = self._contact_in(x, v, t, k_all, offset, slip_velocity, stick_limit, inside, z_in, m)
+        if self.mass is not None:
+            self._react(float(c.normal_pen[:, 2].sum()) if c.index.size else 0.0, t)
+        return c
+
+    def _compiled_ring(self, x, v, t, stiffness, offset, slip_velocity, stick_limit):
+        """:meth:`contact` with the footprint, the height's sums and the forces compiled."""
+        m = x.shape[0]
+        x = np.ascontiguousarray(x)
+        k = _per_node(stiffness, m)
+        if self.footprint is None:
+            inside = CK.footprint(x, self.inner_radius)
+        else:
+            inside = self.in_footprint(x[:, :2]).nonzero()[0].astype(np.int64)
+        if self.mass is None:
+            self._newton(lambda z: CK.ring_sums(x, inside, k, offset, z)[:2],
+                         lambda: CK.ring_sums(x, inside, k, offset, -math.inf)[2:], offset, t)
+        else:
+            self.advance(x[:, 2].take(inside), offset, t)
+        c = self._compiled(x, v, t, k, offset, slip_velocity, stick_limit, inside)
         if self.mass is not None:
             self._react(float(c.normal_pen[:, 2].sum()) if c.index.size else 0.0, t)
         return c

@@ -157,10 +157,12 @@ def test_quick_drape_with_a_rounded_rim(comm):
 def test_quick_drape_with_in_plane_yarn_bending(comm):
     """--yarn-bending adds the yarns' geodesic bending (energies.surface_yarn_bending_energy) to the
     force and to U: the quick drape closes with the same contact and energy lines, stores some
-    energy in it, and the stable step counts it (B_out + B_in). B_in = 0.02 N·m: with the full
-    runs' 0.1 these 20 mm cells press into the cavity by 0.1006 mm on 2 ranks (0.057 serially)."""
+    energy in it, and the stable step counts it (B_out + B_in). B_in = 0.01 N·m: these 20 mm
+    cells press into the cavity by 0.02–0.07 mm with it, serially and on 2 ranks, with the
+    compiled contact and the numpy one (which round differently); with 0.02 N·m by 0.07–0.124 mm,
+    so the bound of 0.1 mm would hang on round-off."""
     import dolfinx
-    B_in = 0.02
+    B_in = 0.01
     d = H.Drape(args(**QUICK, yarn_bending=B_in), comm)
     assert d.ex.bending == pytest.approx(QUICK["bending"] + B_in)
     d.run()
@@ -421,6 +423,10 @@ def test_well_posed_measures_of_synthetic_diagonals():
     pol = np.linspace(2.0, 88.0, 30)
     a = 90.0 - 0.4 * pol
     assert HM.at_polar_angles(pol, a) == pytest.approx([90.0 - 0.4 * s for s in HM.POLAR_STATIONS_DEG])
+    assert HM.POLAR_BINS_DEG == (45.0, 50.0, 55.0, 60.0, 65.0, 70.0, 75.0, 80.0, 85.0)
+    short = HM.at_polar_angles(pol[pol < 83.0], a[pol < 83.0], HM.POLAR_BINS_DEG)
+    assert short[:-1] == pytest.approx([90.0 - 0.4 * s for s in HM.POLAR_BINS_DEG[:-1]])
+    assert math.isnan(short[-1])                               # 85° lies past the last point
     quad = 90.0 - 0.2 * pol - 0.003 * pol ** 2
     assert HM.dome_side_equator_deg(pol, quad, pol < 85.0) == pytest.approx(90.0 - 18.0 - 0.003 * 8100.0)
     assert math.isnan(HM.dome_side_equator_deg(pol, quad, pol < 70.0))   # off the dome from 70°
@@ -444,9 +450,12 @@ def test_quick_drape_reports_the_well_posed_measures(quick):
     assert fw["dome_side_equator_deg"] == pytest.approx(net.equator_diagonal_angle_deg())
     # the fishnet's polar-angle curve against its own arc-length curve (on the dome arc = R·polar)
     s, ang = net.diagonal()
-    for st, val in zip(fw["polar_stations_deg"], fw["diagonal_angle_at_stations_deg"]):
-        ref = np.interp(math.radians(st) * moulds.DOME_RADIUS_M, s, np.minimum(ang, 180 - ang))
-        assert val == pytest.approx(ref, abs=1e-9)
+    for key in ("stations", "bins"):
+        for st, val in zip(fw[f"polar_{key}_deg"], fw[f"diagonal_angle_at_{key}_deg"]):
+            ref = np.interp(math.radians(st) * moulds.DOME_RADIUS_M, s, np.minimum(ang, 180 - ang))
+            assert val == pytest.approx(ref, abs=1e-9)
+    assert len(wp["diagonal_angle_at_bins_deg"]) == len(HM.POLAR_BINS_DEG)
+    assert wp["diagonal_angle_at_bins_deg"][0] == wp["diagonal_angle_at_stations_deg"][0]
 
 
 def test_quick_drape_on_meshed_moulds(comm):

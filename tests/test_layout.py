@@ -7,7 +7,7 @@ from pathlib import Path
 PKG = Path(__file__).resolve().parents[1] / "fabric_dolfinx"
 
 #: each module's layer (a module may import its own layer or lower ones only; compat is below all)
-LAYERS = {"checks": 0, "interrupts": 0, "params": 1, "run_folder": 2, "law": 2, "quadrature": 2, "energies": 2, "fishnet": 2, "surface_fishnet": 2, "trisurface": 2, "trisurface_kernel": 2, "tool_files": 2,
+LAYERS = {"checks": 0, "interrupts": 0, "params": 1, "run_folder": 2, "law": 2, "quadrature": 2, "energies": 2, "fishnet": 2, "surface_fishnet": 2, "trisurface": 2, "trisurface_kernel": 2, "contact_kernel": 2, "tool_files": 2,
           "tools": 2, "bcs": 2, "options": 2, "meshes": 2, "curves": 2, "material": 3, "solvers": 3,
           "post": 3, "formed_part": 3, "material_point": 4, "forming": 4, "cases": 5, "study": 6, "calibration": 6, "cli": 7,
           "__main__": 8,

@@ -4,7 +4,12 @@ import math
 import numpy as np
 import pytest
 
+from fabric_dolfinx import contact_kernel as CK
 from fabric_dolfinx import tools as T
+
+#: the contact paths installed here (the compiled one needs numba)
+KERNELS = ["numpy"] + (["numba"] if CK.AVAILABLE else [])
+needs_numba = pytest.mark.skipif(not CK.AVAILABLE, reason="numba not installed")
 
 
 def test_sphere_distance_and_normal():
@@ -98,9 +103,10 @@ def test_smooth_stroke():
         T.SmoothStroke(0.01, 0.5, 0.04)
 
 
-def test_penalty_and_friction_by_hand():
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_penalty_and_friction_by_hand(kernel):
     tool = T.RigidTool("plate", T.HalfSpace((0, 0, 0), (0, 0, 1)), friction=0.5,
-                       motion=T.SmoothStroke(1.0, 2.0, 0.0, direction=(1, 0, 0)))
+                       motion=T.SmoothStroke(1.0, 2.0, 0.0, direction=(1, 0, 0)), kernel=kernel)
     x = np.array([[0.0, 0.0, 0.0001], [0.0, 0.0, 0.01]])
     v = np.array([[5.0, 1.0, 0.0], [0.0, 0.0, 0.0]])
     k, off, eps = 1.0e6, 0.0003, 0.01
@@ -126,13 +132,107 @@ def test_bad_input():
         T.dome_on_base(0.1, 0.05)
 
 
-def test_friction_stick_limit():
-    tool = T.RigidTool("plate", T.HalfSpace((0, 0, 0), (0, 0, 1)), friction=0.5)
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_friction_stick_limit(kernel):
+    tool = T.RigidTool("plate", T.HalfSpace((0, 0, 0), (0, 0, 1)), friction=0.5, kernel=kernel)
     x = np.array([[0.0, 0.0, -0.001]])
     v = np.array([[1e-3, 0.0, 0.0]])
     c = tool.contact(x, v, 0.0, 1.0e6, 0.0, 1e-6, stick_limit=2.0)
     # μ|f_n| = 500 N would reverse the sliding; the cap (m/Δt)·|v_t| = 2e-3 N stops it exactly
     assert np.allclose(c.friction_force, [[-2.0e-3, 0.0, 0.0]])
+
+
+def _near_the_moulds(m, rng):
+    """Points around a dome of 97 mm on its base: on the sphere ± 1 mm, and on the flange."""
+    th, ph = rng.uniform(0, np.pi / 2, m), rng.uniform(0, 2 * np.pi, m)
+    r = 0.097 + rng.normal(0.0, 1e-3, m)
+    x = np.column_stack([r * np.sin(th) * np.cos(ph), r * np.sin(th) * np.sin(ph), r * np.cos(th)])
+    x[: m // 5, :2] *= 1.4
+    x[: m // 5, 2] = rng.normal(0.0, 5e-4, m // 5)
+    return x
+
+
+@needs_numba
+@pytest.mark.parametrize("name", ["dome", "cavity", "tilted plane", "three balls", "cavity, moving"])
+def test_compiled_contact_equals_numpy(name):
+    """The compiled pass gives the numpy path's contacts (nodes, forces, gaps, energy) to
+    round-off, on all nodes and on a subset, with friction capped or not."""
+    rng = np.random.default_rng(7)
+    m = 600
+    x = _near_the_moulds(m, rng)
+    v = rng.normal(0.0, 0.3, (m, 3))
+    k, stick = rng.uniform(1e4, 3e4, m), rng.uniform(0.0, 40.0, m)
+    motion, mu = None, 0.3
+    shape = {"dome": T.dome_on_base(0.097),
+             "cavity": T.cavity_block(0.0974, 7e-4),
+             "tilted plane": T.HalfSpace((0.0, 0.0, 0.05), (0.3, -0.2, 1.0)),
+             "three balls": T.Union(T.Sphere(0.097), T.Sphere(0.05, centre=(0.06, 0.0, 0.08)),
+                                    T.Sphere(0.2, inverted=True)),
+             "cavity, moving": T.cavity_block(0.0974, 7e-4)}[name]
+    if name == "cavity, moving":
+        motion, mu = T.SmoothStroke(0.01, 1.0, 0.004), 0.5
+    a, b = (T.RigidTool(name, shape, friction=mu, motion=motion, kernel=kn) for kn in ("numba", "numpy"))
+    assert a._program is not None and b._program is None
+    sub = rng.choice(m, 200, replace=False)
+    for t, nodes, sl in ((0.0, None, stick), (0.006, None, None), (0.006, sub, stick)):
+        ca = a.contact(x, v, t, k, 2.9e-4, 0.01, stick_limit=sl, nodes=nodes)
+        cb = b.contact(x, v, t, k, 2.9e-4, 0.01, stick_limit=sl, nodes=nodes)
+        assert ca.index.size > 10
+        assert np.array_equal(ca.index, cb.index)
+        assert np.allclose(ca.gap, cb.gap, rtol=0, atol=1e-15)
+        scale = float(np.abs(cb.normal_pen).max())
+        assert np.allclose(ca.normal_pen, cb.normal_pen, rtol=0, atol=1e-12 * scale)
+        assert np.allclose(ca.friction_pen, cb.friction_pen, rtol=0, atol=1e-12 * scale)
+        assert np.allclose(ca.force_pen, cb.normal_pen + cb.friction_pen, rtol=0, atol=1e-12 * scale)
+        assert ca.penalty_energy == pytest.approx(cb.penalty_energy, rel=1e-12)
+        if nodes is not None:
+            assert np.array_equal(ca.gap_index, nodes) and ca.num_nodes == m
+
+
+@needs_numba
+@pytest.mark.parametrize("mass", [None, 0.05])
+def test_compiled_blank_holder_equals_numpy(mass):
+    """The ring's compiled footprint, height and forces are the numpy path's: massless (the
+    solved height) and rigid (its leapfrog), over a few steps."""
+    rng = np.random.default_rng(3)
+    m = 500
+    x = np.column_stack([rng.uniform(0, 0.16, m), rng.uniform(0, 0.16, m),
+                         rng.normal(3e-4, 2e-4, m)])
+    v = rng.normal(0.0, 0.1, (m, 3))
+    k, stick = rng.uniform(1e4, 2e4, m), rng.uniform(0.0, 50.0, m)
+    rings = [T.BlankHolder("holder", lambda t: 2e-3 - 0.1 * t, lambda t: np.array([0.0, 0.0, -0.1]),
+                           0.11, 300.0, friction=0.2, mass_kg=mass, kernel=kn, floor_z=-1.0)
+             for kn in ("numba", "numpy")]
+    touched = 0
+    for n in range(20):
+        t = 2e-5 * n
+        ca, cb = (r.contact(x, v, t, k, 2.9e-4, 0.01, stick_limit=stick) for r in rings)
+        assert rings[0].z == pytest.approx(rings[1].z, rel=0, abs=1e-15)
+        assert np.array_equal(ca.index, cb.index) and np.array_equal(ca.gap_index, cb.gap_index)
+        assert np.allclose(ca.gap, cb.gap, rtol=0, atol=1e-15)
+        assert np.allclose(ca.force_pen, cb.force_pen, rtol=0, atol=1e-9)
+        touched += ca.index.size
+    assert touched > (100 if mass is None else 10)
+    if mass is None:                                 # the set force, held
+        assert float(ca.normal_pen[:, 2].sum()) == pytest.approx(300.0, rel=1e-9)
+
+
+def test_contact_kernel_choice():
+    with pytest.raises(ValueError, match="kernel must be one of"):
+        T.RigidTool("x", T.Sphere(1.0), kernel="fortran")
+    if CK.AVAILABLE:
+        with pytest.raises(ValueError, match="Box has no program"):
+            T.RigidTool("x", T.Box((0, 0, 0), (1, 1, 1)), kernel="numba")
+        # a shape without a program takes the numpy path under "auto"
+        assert T.RigidTool("x", T.Box((0, 0, 0), (1, 1, 1)))._program is None
+        assert T.cavity_block(0.1, 7e-4, rim_radius_m=3e-3).program() is None
+    # the translation is kept for its time and cannot be changed by its reader
+    tool = T.RigidTool("x", T.Sphere(1.0), motion=T.SmoothStroke(1.0, 1.0, 0.1))
+    tr = tool.translation(0.3)
+    assert not tr.flags.writeable and tool.translation(0.3) is tr
+    assert tool.translation(0.4)[2] < tr[2]
+    with pytest.raises(ValueError, match="nodes must be None"):
+        _holder(F=5.0).contact(np.zeros((2, 3)), np.zeros((2, 3)), 0.0, 1.0, 0.0, 1e-3, nodes=[0])
 
 
 def test_sdf_matches_distance():

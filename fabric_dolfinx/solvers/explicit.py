@@ -52,6 +52,7 @@ import dolfinx
 from mpi4py import MPI
 
 from .. import compat, interrupts
+from .. import contact_kernel as CK
 from .. import tools as T
 from ..checks import positive as check_positive
 
@@ -340,11 +341,8 @@ class ExplicitDynamics:
                 if moved < 0.5 * self.contact_margin:
                     idx = cand["index"]
                     if idx.size:
-                        ci = tool.contact(x.take(idx, axis=0), v.take(idx, axis=0), t,
-                                          self.k_pen[idx], tc.offset_m, self.eps_v,
-                                          stick_limit=stick[idx])
-                        c = T.ContactForces(idx[ci.index], ci.normal_pen, ci.friction_pen, ci.gap,
-                                            ci.penalty_energy, gap_index=idx, num_nodes=x.shape[0])
+                        c = tool.contact(x, v, t, self.k_pen, tc.offset_m, self.eps_v,
+                                         stick_limit=stick, nodes=idx)
                     else:
                         z = np.zeros((0, 3))
                         c = T.ContactForces(idx, z, z, np.zeros(0), 0.0, gap_index=idx,
@@ -361,9 +359,7 @@ class ExplicitDynamics:
                     cand["translation"] = np.array(tool.translation(t), dtype=float)
                     cand["travel"] = self._travel
             if c.index.size:
-                f = c.force_pen
-                for j in range(self.bs):             # fc[index] += f, column by column (faster)
-                    fc[:, j][c.index] += f[:, j]
+                CK.scatter_add(fc, c.index, c.force_pen)
             out[tool.name] = c
         return fc, out
 

@@ -128,6 +128,9 @@ def dome_gaps(ref, cur, R, c, bands_deg=GAP_BANDS_DEG, lifted_m=0.5e-3):
 # ------------------------------------------------------------------- well-posed measures
 #: polar angles [deg] at which the diagonal's yarn angle is reported (by deformed polar angle)
 POLAR_STATIONS_DEG = (45.0, 60.0, 70.0, 75.0, 80.0)
+#: the finer stations, every 5° from 45° to 85° (the pressed variant is compared with the
+#: fishnet at these; past the last point on the dome a value is NaN)
+POLAR_BINS_DEG = tuple(float(a) for a in range(45, 90, 5))
 #: a diagonal point lies on the dome when its gap to the dome's mid-surface is below this [m]
 ON_DOME_TOL_M = 0.25e-3
 #: the sheet has left the dome where its diagonal's gap passes this [m]
@@ -190,16 +193,19 @@ def corner_draw_in_m(ref, cur) -> float:
 
 def well_posed(ref, cur, diag, nodes, R, c) -> dict:
     """The measures of the drape that converge with the mesh (unlike the plan-radius equator
-    point): the diagonal's yarn angle at POLAR_STATIONS_DEG by deformed polar angle, the
+    point): the diagonal's yarn angle at POLAR_STATIONS_DEG (and every 5°, POLAR_BINS_DEG) by
+    deformed polar angle, the
     dome-side equator value (as the fishnet's), the diagonal's lift-off polar angle, and the
     corner's draw-in. ``diag`` from :func:`drape_measures`, ``nodes`` from
     :func:`diagonal_node_gaps`."""
     mid_gap = np.asarray(diag["gap_to_dome_m"])
     above = np.asarray(diag["plan_radius_m"]) < R            # over the dome in plan view
     on = (mid_gap < ON_DOME_TOL_M) & above
+    pol_above, ang_above = (np.asarray(diag[k])[above] for k in ("polar_angle_deg", "angle_deg"))
     return {"polar_stations_deg": list(POLAR_STATIONS_DEG),
-            "diagonal_angle_at_stations_deg": at_polar_angles(
-                np.asarray(diag["polar_angle_deg"])[above], np.asarray(diag["angle_deg"])[above]),
+            "diagonal_angle_at_stations_deg": at_polar_angles(pol_above, ang_above),
+            "polar_bins_deg": list(POLAR_BINS_DEG),
+            "diagonal_angle_at_bins_deg": at_polar_angles(pol_above, ang_above, POLAR_BINS_DEG),
             "dome_side_equator_deg": dome_side_equator_deg(diag["polar_angle_deg"],
                                                            diag["angle_deg"], on),
             "liftoff_polar_angle_deg": liftoff_polar_deg(nodes["polar_angle_deg"],
@@ -223,5 +229,7 @@ def fishnet_well_posed(net) -> dict:
     dome = (r < net.dome_radius_m * (1 - 1e-9)) & (pts[:, 2] > 0)
     return {"polar_stations_deg": list(POLAR_STATIONS_DEG),
             "diagonal_angle_at_stations_deg": at_polar_angles(pol[dome], ang[dome]),
+            "polar_bins_deg": list(POLAR_BINS_DEG),
+            "diagonal_angle_at_bins_deg": at_polar_angles(pol[dome], ang[dome], POLAR_BINS_DEG),
             "dome_side_equator_deg": net.equator_diagonal_angle_deg(),
             "corner_draw_in_m": corner_draw_in_m(net.reference, net.nodes)}
