@@ -29,6 +29,8 @@ FORMS = tuple(f for f in material.FORMS if f != "single-frame")
 #: 400/s over-damps the soft shear modes and creeps, 20/s leaves the sheet moving: docs/drape.md)
 HOLD_S = 0.04
 HOLD_DAMPING_PER_S = 100.0
+#: the stable step's membrane bounds (ExplicitDynamics: cell_stiffness or cell_frequency_sq)
+STABLE_STEP_BOUNDS = ("altitude", "yarns")
 #: optional shear locking (jamming_angle): Ẽb after the jamming angle [N] (the paper's bias
 #: case, Table 1) and the width of a smooth switch [deg] (0: a sharp one, which has a potential)
 JAMMED_SHEAR_RIGIDITY_N = 2.0e4
@@ -103,6 +105,12 @@ class FormingOptions(Options):
     penalty_factor: float = option(0.25, "contact penalty k = factor·m·ω²", lo=0.0, hi=1e3,
                                    lo_open=True)
     dt_factor: float = option(0.9, "Δt / stable estimate", lo=0.0, hi=4.0, lo_open=True)
+    stable_step: str = option("altitude", "the stable step's membrane bound: 'altitude' "
+                              "(4·k/(ρ·h²) on each cell's current smallest altitude) or 'yarns' "
+                              "(FabricMaterial.membrane_frequency_bound: along the yarns of the "
+                              "reference cell; fewer steps once cells shear, and a larger "
+                              "step that moves the drape's answer: docs/drape.md)",
+                              choices=STABLE_STEP_BOUNDS)
     min_dt_ratio: float = option(0.1, "stop when the stable Δt falls below this fraction of its "
                                  "initial value (cells folding up); 0 = never", lo=0.0, hi=1.0,
                                  hi_open=True)
@@ -281,7 +289,9 @@ class ExplicitForming:
             u, self.internal_form, energy,
             areal_density_kg_per_m2=cfg.areal_density_kg_per_m2,
             state=mat if incremental else None,
-            cell_stiffness=mat.membrane_stiffness(), tools=contacts,
+            cell_stiffness=mat.membrane_stiffness() if cfg.stable_step == "altitude" else None,
+            cell_frequency_sq=mat.membrane_frequency_bound() if cfg.stable_step == "yarns" else None,
+            tools=contacts,
             penalty_factor=cfg.penalty_factor, slip_velocity_m_per_s=0.01 * cfg.speed,
             damping_per_s=cfg.damping, mass_scaling=cfg.mass_scaling, fixed=fixed(V),
             gravity_m_per_s2=(0.0, 0.0, -9.81 if cfg.gravity else 0.0),

@@ -309,6 +309,52 @@ class FabricMaterial(_StateMaterial):
             return q.values(f)
         return evaluate
 
+    def membrane_frequency_bound(self):
+        """Callable rho [kg/m²] -> (n_owned_cells,) an upper bound of each P1 cell's largest
+        membrane ω² [1/s²] under a lumped mass ρ·A/3 per node, for an explicit stable step.
+
+        Per yarn family the cell's energy is a bar's along ã = F·ã0 (the law's ε = ln(ℓ/ℓ0),
+        T = Ẽ·ε): its Hessian in the nodes is (g ⊗ g) ⊗ (A/A0)·[(Ẽ/ℓ)·d̂⊗d̂ + (T/ℓ)·(I − d̂⊗d̂)]
+        with g_n = ∇φ_n·ã0 in the reference cell. So (3/ρ)·(λ_axial + λ_tension + λ_⊥): λ_axial of
+        the warp's and the weft's axial terms (two rank-one terms, closed form, coupled by
+        (g_a·g_b)·(d̂_a·d̂_b)), λ_tension of their tension terms (|T|, so compression too), λ_⊥ the
+        fictitious shear yarn's taken as a bar along its reference pre-image b̃0 − (ã·b̃/|ã|²)·ã0.
+        It follows the reference cell, not the current one: a sheared cell's short altitude does
+        not lower it, its yarns' lengths do (tested against the dense eigenvalues of the
+        energy's Hessian)."""
+        kin, p = self.kin, self.params
+        if self.qmap.num_points != 1:
+            raise ValueError("membrane_frequency_bound expects one quadrature point per cell (P1 triangles)")
+        T = self.forces if self.forces is not None else law.yarn_forces(kin, p)
+        E = law.yarn_rigidities(kin.eps, p)
+        Kinv = ufl.JacobianInverse(self.mesh)
+        S = ufl.as_matrix([[2.0, 1.0], [1.0, 2.0]])     # Σ_n ∇φ̂_n ⊗ ∇φ̂_n on the reference triangle
+        c0 = kin.b0 - kin.k * kin.a0
+
+        def gram(x, y):                                  # Σ_n (∇φ_n·x)(∇φ_n·y)
+            return ufl.dot(Kinv * x, S * (Kinv * y))
+
+        gaa, gbb, gab, gcc = gram(kin.a0, kin.a0), gram(kin.b0, kin.b0), gram(kin.a0, kin.b0), gram(c0, c0)
+        l = kin.lengths
+        w = [1.0 / (kin.A0 * l[i]) for i in range(3)]     # (A/A0)/ℓ per cell area A
+
+        def two_rank_one(al, be, ga2):                   # λ_max of al·u⊗u + be·v⊗v, (u·v)² al·be = ga2
+            return 0.5 * (al + be + ufl.sqrt((al - be) ** 2 + 4.0 * ga2))
+
+        ea, eb = E[0] * w[0], E[1] * w[1]
+        ta, tb = abs(T[0]) * w[0], abs(T[1]) * w[1]
+        axial = two_rank_one(ea * gaa, eb * gbb, ea * eb * (gab * kin.cos) ** 2)
+        tension = two_rank_one(ta * gaa, tb * gbb, ta * tb * gab ** 2)
+        perp = (E[2] + abs(T[2])) * w[2] * gcc
+        q = self.qmap
+        compiled = q.compile(3.0 * (axial + tension + perp))
+        f = q.function((), "membrane_frequency_bound")
+
+        def evaluate(rho):
+            q.evaluate(compiled, f)
+            return q.values(f) / float(rho)
+        return evaluate
+
     def _pad(self, value, gdim, name):
         """A yarn vector as given: a constant (2 components on a 2D mesh; 2 or 3 on a surface,
         2 padded with z = 0), a UFL expression or a Function on the material's mesh."""

@@ -174,6 +174,22 @@ def test_quick_drape_with_in_plane_yarn_bending(comm):
     assert 0.0 < E_in < d.history[-1].internal
 
 
+def test_quick_drape_with_the_yarns_stable_step(quick, comm):
+    """--stable-step yarns (the material's bound along the reference cell's yarns) takes fewer
+    steps than the altitude bound on the quick drape and keeps its contact and energy lines;
+    its first step is the bound's own (no contact yet: the penalty from the same bound)."""
+    d0, res0 = quick
+    d = H.Drape(args(**QUICK, stable_step="yarns"), comm)
+    assert d.ex.cell_frequency_sq is not None and d.ex.cell_stiffness is None
+    d.run()
+    res = d.results()
+    assert res["steps"] < 0.9 * res0["steps"]
+    assert max(res["penetration_max_mm"].values()) <= 0.1
+    assert res["energy_balance_rel_tool_work"] < 0.05
+    with pytest.raises(ValueError, match="stable_step"):
+        args(stable_step="courant")
+
+
 def test_contact_candidates_change_nothing(comm):
     """Contact candidates (default margin) against a full check of every node at every step
     (--contact-margin 0): the same history, bitwise, over 1500 steps of the quick drape (the

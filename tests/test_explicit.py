@@ -376,6 +376,54 @@ def test_stable_step_bounds_the_bending_frequency():
                          cell_stiffness=lambda: np.zeros(1), bending_rigidity_Nm=-1.0)
 
 
+def _deform(u, kind):
+    """Set u on a flat sheet: a stretch, a trellis shear (to a 50° yarn angle) with a wave out
+    of the plane, or a shear to a 30° yarn angle; the states of a drape's cells."""
+    X = u.function_space.tabulate_dof_coordinates()
+    a = u.x.array.reshape(-1, 3)
+    x, y = X[:, 0], X[:, 1]
+    if kind == "stretch":                      # warp in tension, weft in compression
+        a[:, 0], a[:, 1] = 0.01 * x, -0.004 * y
+    else:
+        angle = {"shear 50": 50.0, "shear 30": 30.0}[kind]
+        g = math.tan(math.radians(90.0 - angle))
+        a[:, 0] = g * y + 0.002 * x
+        a[:, 2] = 5e-4 * np.sin(300.0 * x) * np.cos(200.0 * y)
+
+
+@pytest.mark.parametrize("kind, shear", [("undeformed", 10.0), ("stretch", 10.0),
+                                         ("shear 50", 10.0), ("shear 30", "jamming")])
+def test_membrane_frequency_bound_bounds_the_dense_eigenvalues(kind, shear):
+    """FabricMaterial.membrane_frequency_bound lies above the largest eigenvalue of M⁻¹K (K the
+    Hessian of the law's energy, M the lumped mass; dense, computed here) and within 2.5× of
+    it, also where the cells are sheared (where the altitude bound 4·k/(ρ·h²) is several
+    times too high) and where the shear yarn has locked."""
+    import dolfinx.fem.petsc
+    sm = meshes.specimen_mesh("drape_blank", MPI.COMM_SELF, n=6, side_m=0.04, height_m=0.0)
+    V = compat.functionspace(sm.mesh, "Lagrange", 1, (3,))
+    u = dolfinx.fem.Function(V)
+    sy = P.JammingLaw(before_N=10.0, after_N=2.0e4, jamming_angle_deg=40.0) if shear == "jamming" else shear
+    mat = FabricMaterial(sm.mesh, P.table2_drape(shear_yarn=sy), u)
+    if kind != "undeformed":
+        _deform(u, kind)
+    v, w = ufl.TestFunction(V), ufl.TrialFunction(V)
+    E = mat.energy_density() * mat.dx
+    K = dolfinx.fem.petsc.assemble_matrix(compat.form(ufl.derivative(ufl.derivative(E, u, v), u, w)))
+    K.assemble()
+    ex = ExplicitDynamics(u, ufl.derivative(E, u, v), E, areal_density_kg_per_m2=RHO,
+                          cell_frequency_sq=mat.membrane_frequency_bound(), gravity_m_per_s2=(0, 0, 0))
+    s = np.repeat(1.0 / np.sqrt(ex.m), 3)
+    lam = np.linalg.eigvalsh(s[:, None] * K.convert("dense").getDenseArray() * s[None, :]).max()
+    bound = float(mat.membrane_frequency_bound()(RHO).max())
+    assert lam <= bound <= 2.5 * lam
+    assert ex.dt_estimate == pytest.approx(2.0 / math.sqrt(bound), rel=1e-12)
+    old = ExplicitDynamics(u, ufl.derivative(E, u, v), E, areal_density_kg_per_m2=RHO,
+                           cell_stiffness=mat.membrane_stiffness(), gravity_m_per_s2=(0, 0, 0))
+    assert (2.0 / old.dt_estimate) ** 2 >= lam            # the altitude bound holds too …
+    if kind.startswith("shear"):                          # … but far above on sheared cells
+        assert (2.0 / old.dt_estimate) ** 2 > 2.0 * bound
+
+
 def test_distributed_equals_serial(comm):
     """The same short drop on a plane on the distributed mesh and on a serial copy per rank."""
     out = []
@@ -400,6 +448,8 @@ def test_bad_input(comm):
                          cell_stiffness=lambda: 1.0)
     with pytest.raises(ValueError, match="energy must be"):
         ExplicitDynamics(u, L, "potential", areal_density_kg_per_m2=1.0, cell_stiffness=lambda: 1.0)
+    with pytest.raises(ValueError, match="give one of cell_stiffness"):
+        ExplicitDynamics(u, L, U, areal_density_kg_per_m2=1.0)
     with pytest.raises(ValueError, match="state must have a commit"):
         ExplicitDynamics(u, L, U, areal_density_kg_per_m2=1.0, cell_stiffness=lambda: 1.0,
                          state=object())

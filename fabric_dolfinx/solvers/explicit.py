@@ -14,7 +14,9 @@ Stable step: Δt_est = 2/√(ω_m² + k/m), ω_m = 2·max_e c_e/h_e over the cel
 k_e the current membrane stiffness [N/m] of cell e (a callable the caller gives: the solver knows
 nothing of fabrics), h_e the smallest altitude of the current triangle, k/m the contact penalty
 frequency (2·k/m when a tool such as a blank holder squeezes the sheet against another).
-A bending term of rigidity B [N·m] (``bending_rigidity_Nm``) adds C_B·B/(ρ·h_e⁴) to each cell's
+Instead of k_e the caller may give a bound of each cell's largest membrane ω² itself
+(``cell_frequency_sq``; the material's follows the reference cell and the yarns, so a sheared
+cell's short altitude does not shorten the step). A bending term of rigidity B [N·m] (``bending_rigidity_Nm``) adds C_B·B/(ρ·h_e⁴) to each cell's
 ω², with C_B (``bending_frequency_factor``) the bound of that energy's frequencies that its
 caller gives (fabric_dolfinx.energies measures and tests it for the facet energies).
 Δt = dt_factor·Δt_est, re-estimated every ``dt_update_every`` steps.
@@ -120,7 +122,11 @@ class ExplicitDynamics:
     state : None, or an object with ``commit(check_finite=False)`` (a FabricMaterial with
         form="incremental"), committed once per step after the internal force.
     areal_density_kg_per_m2 : ρ [kg/m²] > 0; mass_scaling ≥ 1 multiplies it (Δt grows as √).
-    cell_stiffness : callable -> (n_owned_cells,) current membrane stiffness [N/m] for Δt.
+    cell_stiffness : callable -> (n_owned_cells,) current membrane stiffness [N/m] for Δt
+        (ω_e² = 4·k_e/(ρ·h_e²)), or None with cell_frequency_sq.
+    cell_frequency_sq : None, or a callable ρ [kg/m²] -> (n_owned_cells,) a bound of each cell's
+        largest membrane ω² [1/s²] (e.g. FabricMaterial.membrane_frequency_bound), used instead
+        of cell_stiffness.
     bending_rigidity_Nm : B [N·m] ≥ 0 of a bending term in the internal force, for Δt only, and
         bending_frequency_factor : C_B of its frequency bound ω² ≤ C_B·B/(ρ·h⁴) (the energy's
         own: e.g. energies.HINGE_FREQUENCY_FACTOR).
@@ -136,7 +142,8 @@ class ExplicitDynamics:
     """
 
     def __init__(self, u, internal_force, energy=None, *, areal_density_kg_per_m2, state=None,
-                 cell_stiffness, tools=(), penalty_factor=0.25, slip_velocity_m_per_s=1e-3,
+                 cell_stiffness=None, cell_frequency_sq=None, tools=(), penalty_factor=0.25,
+                 slip_velocity_m_per_s=1e-3,
                  damping_per_s=0.0, gravity_m_per_s2=(0.0, 0.0, -9.81), mass_scaling=1.0,
                  fixed=(), dt_factor=0.9, dt_update_every=100, check_every=10,
                  reference_speed_m_per_s=1.0, min_dt_ratio=0.1, contact_margin_m=None,
@@ -166,7 +173,10 @@ class ExplicitDynamics:
             raise ValueError(f"gravity_m_per_s2 must be 3 finite numbers, got {gravity_m_per_s2!r}")
         self.gravity = g
         self.tools = list(tools)
-        self.cell_stiffness = cell_stiffness
+        if (cell_stiffness is None) == (cell_frequency_sq is None):
+            raise ValueError("give one of cell_stiffness (N/m per cell) and cell_frequency_sq "
+                             "(a bound of ω² per cell) for the stable step")
+        self.cell_stiffness, self.cell_frequency_sq = cell_stiffness, cell_frequency_sq
         self.bending = check_positive("bending_rigidity_Nm", bending_rigidity_Nm, allow_zero=True)
         self.bending_factor = check_positive("bending_frequency_factor", bending_frequency_factor,
                                              allow_zero=True)
@@ -263,10 +273,13 @@ class ExplicitDynamics:
         L = np.linalg.norm(e, axis=2)
         A = 0.5 * np.linalg.norm(np.cross(e[:, 0], -e[:, 2]), axis=1)
         h = 2.0 * A / L.max(axis=1)
-        k = np.asarray(self.cell_stiffness(), dtype=float).reshape(-1)
         rho = self.rho * self.mass_scaling
         with np.errstate(divide="ignore", invalid="ignore"):
-            om2_e = 4.0 * np.maximum(k, 0.0) / (rho * h ** 2)
+            if self.cell_frequency_sq is not None:
+                om2_e = np.maximum(np.asarray(self.cell_frequency_sq(rho), dtype=float).reshape(-1), 0.0)
+            else:
+                k = np.asarray(self.cell_stiffness(), dtype=float).reshape(-1)
+                om2_e = 4.0 * np.maximum(k, 0.0) / (rho * h ** 2)
             if self.bending > 0:
                 om2_e = om2_e + self.bending_factor * self.bending / (rho * h ** 4)
             om = np.sqrt(om2_e)
