@@ -105,6 +105,10 @@ class FormingOptions(Options):
     penalty_factor: float = option(0.25, "contact penalty k = factor·m·ω²", lo=0.0, hi=1e3,
                                    lo_open=True)
     dt_factor: float = option(0.9, "Δt / stable estimate", lo=0.0, hi=4.0, lo_open=True)
+    friction_cap: float = option(1.0, "friction on a node is capped at this times (m/Δt)·|v_t| "
+                                 "(1: the force that stops its sliding within a step; below 2 "
+                                 "for stability); where the cap binds the drape depends on the "
+                                 "step: docs/drape.md", lo=0.0, hi=2.0, lo_open=True, hi_open=True)
     stable_step: str = option("altitude", "the stable step's membrane bound: 'altitude' "
                               "(4·k/(ρ·h²) on each cell's current smallest altitude) or 'yarns' "
                               "(FabricMaterial.membrane_frequency_bound: along the yarns of the "
@@ -293,6 +297,7 @@ class ExplicitForming:
             cell_frequency_sq=mat.membrane_frequency_bound() if cfg.stable_step == "yarns" else None,
             tools=contacts,
             penalty_factor=cfg.penalty_factor, slip_velocity_m_per_s=0.01 * cfg.speed,
+            friction_cap=cfg.friction_cap,
             damping_per_s=cfg.damping, mass_scaling=cfg.mass_scaling, fixed=fixed(V),
             gravity_m_per_s2=(0.0, 0.0, -9.81 if cfg.gravity else 0.0),
             dt_factor=cfg.dt_factor, reference_speed_m_per_s=cfg.speed,

@@ -139,6 +139,27 @@ def test_sheet_comes_to_rest_on_a_plane(comm):
     assert end.min_gap["plate"] == pytest.approx(-9.81 / k_over_m, rel=1e-2)
 
 
+@pytest.mark.parametrize("cap", [1.0, 0.5, 1.5])
+def test_friction_cap_takes_that_share_of_the_sliding_per_step(comm, cap):
+    """A sheet sliding at 0.1 m/s on a plane it is pressed into, with friction far above the cap:
+    each node's friction is friction_cap·(m/Δt)·|v_t|, so the first (half) step keeps
+    1 − F/2 of the sliding speed and each full step 1 − F of it (closed form, every node)."""
+    sm, V, u, mat, L, U = make(comm, height=0.0002)          # 0.09 mm into the offset surface
+    plate = T.RigidTool("plate", T.HalfSpace((0, 0, 0), (0, 0, 1)), friction=0.5)
+    ex = ExplicitDynamics(u, L, U, areal_density_kg_per_m2=RHO, gravity_m_per_s2=(0, 0, 0),
+                          cell_stiffness=mat.membrane_stiffness(), friction_cap=cap,
+                          tools=[ToolContact(plate, 0.29e-3)], slip_velocity_m_per_s=1e-6,
+                          penalty_factor=0.25, contact_margin_m=0.0)
+    ex.v[:, 0] = 0.1
+    ex.run(1.0, max_steps=1)
+    assert ex.v[:, 0] == pytest.approx(0.1 * (1.0 - 0.5 * cap), rel=1e-9)
+    ex.run(1.0, max_steps=2)
+    assert ex.v[:, 0] == pytest.approx(0.1 * (1.0 - 0.5 * cap) * (1.0 - cap), rel=1e-9)
+    with pytest.raises(ValueError, match="friction_cap must be in"):
+        ExplicitDynamics(u, L, U, areal_density_kg_per_m2=RHO, cell_stiffness=lambda: 1.0,
+                         friction_cap=2.0)
+
+
 class _Roller(T.Shape):
     """A shape of one's own, written in the test with ``distance`` only: a solid cylinder of
     radius r about the line x = xc, z = zc parallel to the y axis (infinitely long)."""

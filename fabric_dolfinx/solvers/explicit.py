@@ -132,6 +132,9 @@ class ExplicitDynamics:
         own: e.g. energies.HINGE_FREQUENCY_FACTOR).
     tools : sequence of ToolContact. penalty_factor : contact penalty k = factor·m·ω_m² (> 0).
     slip_velocity_m_per_s : friction regularisation speed ε [m/s].
+    friction_cap : F in (0, 2): each node's friction is capped at F·(m/Δt)·|v_t| (F = 1: the
+        force that stops its sliding within one step; the explicit damper is stable below 2).
+        Where the cap binds, friction depends on Δt: a smaller step or a larger F lifts it.
     damping_per_s : mass-proportional damping c [1/s]. gravity_m_per_s2 : (3,) [m/s²].
     fixed : sequence of (block dof indices, component): velocity components held at zero.
     dt_factor : Δt = dt_factor·Δt_est (> 0; default 0.9). reference_speed_m_per_s : v_ref of the
@@ -143,7 +146,7 @@ class ExplicitDynamics:
 
     def __init__(self, u, internal_force, energy=None, *, areal_density_kg_per_m2, state=None,
                  cell_stiffness=None, cell_frequency_sq=None, tools=(), penalty_factor=0.25,
-                 slip_velocity_m_per_s=1e-3,
+                 slip_velocity_m_per_s=1e-3, friction_cap=1.0,
                  damping_per_s=0.0, gravity_m_per_s2=(0.0, 0.0, -9.81), mass_scaling=1.0,
                  fixed=(), dt_factor=0.9, dt_update_every=100, check_every=10,
                  reference_speed_m_per_s=1.0, min_dt_ratio=0.1, contact_margin_m=None,
@@ -163,6 +166,10 @@ class ExplicitDynamics:
             raise ValueError(f"mass_scaling must be >= 1, got {mass_scaling}")
         self.penalty_factor = check_positive("penalty_factor", penalty_factor)
         self.eps_v = check_positive("slip_velocity_m_per_s", slip_velocity_m_per_s)
+        self.friction_cap = float(friction_cap)
+        if not 0.0 < self.friction_cap < 2.0:
+            raise ValueError(f"friction_cap must be in (0, 2) (the explicit friction's stability "
+                             f"bound), got {friction_cap!r}")
         self.damping = check_positive("damping_per_s", damping_per_s, allow_zero=True)
         self.dt_factor = check_positive("dt_factor", dt_factor)
         self.v_ref = check_positive("reference_speed_m_per_s", reference_speed_m_per_s)
@@ -343,7 +350,7 @@ class ExplicitDynamics:
         fc.fill(0.0)
         out = {}
         if self._stick_dt != self.dt:
-            self._stick, self._stick_dt = self.m / self.dt, self.dt
+            self._stick, self._stick_dt = self.friction_cap * self.m / self.dt, self.dt
         stick = self._stick
         for tc, cand in zip(self.tools, self._cand):
             tool = tc.tool
