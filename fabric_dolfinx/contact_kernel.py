@@ -24,9 +24,8 @@ except Exception:                                     # noqa: BLE001 - absent, o
 
 AVAILABLE = numba is not None
 
-#: a row's kinds and its width
+#: a row's kinds
 BALL, HALF_SPACE = 0, 1
-ROW = 9
 #: the combining operations
 UNION, INTERSECTION = 0, 1
 
@@ -151,9 +150,9 @@ if AVAILABLE:
 
 def contact(x, v, nodes, translation, program, offset, k, stick, mu, eps, v_tool):
     """(index (p,), normal force (p, 3) [N], friction (p, 3) [N], their sum (p, 3) [N],
-    gap (len(nodes),) [m], penalty energy [J]) of the nodes ``nodes`` of x (m, 3) [m] with velocities v (m, 3) [m/s]
-    against the program (rows, op) translated by ``translation`` [m]; k, stick (m,) [N/m],
-    [kg/s] (stick None: no cap)."""
+    gap (len(nodes),) [m], penalty energy [J]) of the nodes ``nodes`` of x (m, 3) [m] with
+    velocities v (m, 3) [m/s] against the program (rows, op) translated by ``translation``
+    [m]; k, stick (m,) [N/m], [kg/s] (stick None: no cap)."""
     rows, op = program
     n = nodes.shape[0]
     gap = np.empty(n)

@@ -334,7 +334,8 @@ class FabricMaterial(_StateMaterial):
         def gram(x, y):                                  # Σ_n (∇φ_n·x)(∇φ_n·y)
             return ufl.dot(Kinv * x, S * (Kinv * y))
 
-        gaa, gbb, gab, gcc = gram(kin.a0, kin.a0), gram(kin.b0, kin.b0), gram(kin.a0, kin.b0), gram(c0, c0)
+        gaa, gbb, gab = gram(kin.a0, kin.a0), gram(kin.b0, kin.b0), gram(kin.a0, kin.b0)
+        gcc = gram(c0, c0)
         l = kin.lengths
         w = [1.0 / (kin.A0 * l[i]) for i in range(3)]     # (A/A0)/ℓ per cell area A
 

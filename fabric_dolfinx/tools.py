@@ -458,7 +458,7 @@ class RigidTool:
         prog = getattr(shape, "program", None)
         #: the shape as rows for the compiled contact, or None (the numpy path)
         self._program = prog() if self.kernel == "numba" and callable(prog) else None
-        if self.kernel == "numba" and self._program is None and kernel == "numba":
+        if kernel == "numba" and self._program is None:
             raise ValueError(f"kernel 'numba': the shape {type(shape).__name__} has no program "
                              "(balls and half-spaces, or one union or intersection of them)")
         self._all = None                             # arange of the last node count

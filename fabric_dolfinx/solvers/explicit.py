@@ -16,9 +16,10 @@ nothing of fabrics), h_e the smallest altitude of the current triangle, k/m the 
 frequency (2·k/m when a tool such as a blank holder squeezes the sheet against another).
 Instead of k_e the caller may give a bound of each cell's largest membrane ω² itself
 (``cell_frequency_sq``; the material's follows the reference cell and the yarns, so a sheared
-cell's short altitude does not shorten the step). A bending term of rigidity B [N·m] (``bending_rigidity_Nm``) adds C_B·B/(ρ·h_e⁴) to each cell's
-ω², with C_B (``bending_frequency_factor``) the bound of that energy's frequencies that its
-caller gives (fabric_dolfinx.energies measures and tests it for the facet energies).
+cell's short altitude does not shorten the step). A bending term of rigidity B [N·m]
+(``bending_rigidity_Nm``) adds C_B·B/(ρ·h_e⁴) to each cell's ω², with C_B
+(``bending_frequency_factor``) the bound of that energy's frequencies that its caller gives
+(fabric_dolfinx.energies measures and tests it for the facet energies).
 Δt = dt_factor·Δt_est, re-estimated every ``dt_update_every`` steps.
 
 Contact candidates: a tool whose gap is bounded by the motion (``RigidTool.gap_bounded_by_motion``:
