@@ -148,6 +148,27 @@ if AVAILABLE:
     _ring_sums = numba.njit(cache=True, nogil=True)(_ring_sums)
 
 
+_warm = False
+
+
+def warm_up():
+    """Compile (or load from numba's cache) every kernel for the argument types the tools pass,
+    once per process, before a run starts: its first step then does not wait for them (nor
+    does an interrupt)."""
+    global _warm
+    if _warm or not AVAILABLE:
+        return
+    x, k = np.zeros((2, 3)), np.ones(2)
+    nodes = np.arange(2, dtype=np.int64)
+    rows = np.ascontiguousarray(np.vstack([ball_row(1.0, (0.0, 0.0, 0.0), False),
+                                           half_space_row((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))]))
+    contact(x, x.copy(), nodes, np.zeros(3), (rows, UNION), 0.1, k, k, 0.5, 0.01, np.zeros(3))
+    contact(x, x.copy(), nodes, np.zeros(3), (rows, UNION), 0.1, k, None, 0.5, 0.01, np.zeros(3))
+    scatter_add(np.zeros((2, 3)), nodes, x)
+    ring_sums(x, footprint(x, 0.0), k, 0.1, 0.0)
+    _warm = True
+
+
 def contact(x, v, nodes, translation, program, offset, k, stick, mu, eps, v_tool):
     """(index (p,), normal force (p, 3) [N], friction (p, 3) [N], their sum (p, 3) [N],
     gap (len(nodes),) [m], penalty energy [J]) of the nodes ``nodes`` of x (m, 3) [m] with

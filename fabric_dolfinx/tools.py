@@ -458,6 +458,8 @@ class RigidTool:
         prog = getattr(shape, "program", None)
         #: the shape as rows for the compiled contact, or None (the numpy path)
         self._program = prog() if self.kernel == "numba" and callable(prog) else None
+        if self._program is not None:
+            CK.warm_up()
         if kernel == "numba" and self._program is None:
             raise ValueError(f"kernel 'numba': the shape {type(shape).__name__} has no program "
                              "(balls and half-spaces, or one union or intersection of them)")
@@ -545,8 +547,8 @@ class RigidTool:
             idx = np.ascontiguousarray(nodes, dtype=np.int64)
         index, fn, fric, f, gap, energy = CK.contact(
             np.ascontiguousarray(x), np.ascontiguousarray(v, dtype=float), idx,
-            self.translation(t), self._program, offset, k, sl, self.friction, slip_velocity,
-            np.asarray(self.velocity(t), dtype=float))
+            np.array(self.translation(t), dtype=float), self._program, offset, k, sl,
+            self.friction, slip_velocity, np.array(self.velocity(t), dtype=float))
         c = (ContactForces(index, fn, fric, gap, energy) if nodes is None else
              ContactForces(index, fn, fric, gap, energy, gap_index=idx, num_nodes=m))
         c.__dict__["_force_pen"] = f
