@@ -10,9 +10,7 @@ F·0.9/(dt factor), beside the fishnet's angles; prints a table. ~1–3 min a ru
         [--out docs/img/drape_friction_cap.png] [--reuse | --only-read] [--only NAME ...]
 """
 import argparse
-import json
 import math
-import subprocess
 import sys
 from pathlib import Path
 
@@ -21,6 +19,7 @@ sys.path.insert(0, str(ROOT))
 
 from fabric_dolfinx import post  # noqa: E402
 from fabric_dolfinx.cases.drape import DrapeConfig  # noqa: E402
+from drape_runs import add_arguments, run  # noqa: E402
 
 #: (folder, scene arguments); locked: shear locking below 20°, without which the strongest cap
 #: lets the flange's cells collapse
@@ -39,21 +38,6 @@ SETTINGS = [
 ]
 
 
-def run(name, extra, folder: Path, reuse: bool, only_read: bool):
-    res = folder / name / "results.json"
-    if only_read and not res.exists():
-        print(f"{name}: no {res}; left out", flush=True)
-        return None
-    if not ((reuse or only_read) and res.exists()):
-        cmd = [sys.executable, "-m", "fabric_dolfinx", "run", "hemisphere-drape", "--frames", "0",
-               "--out", str(folder / name), *extra.split()]
-        print(" ".join(cmd), flush=True)
-        if subprocess.run(cmd, cwd=ROOT).returncode != 0:
-            print(f"{name}: the drape stopped; left out", flush=True)
-            return None
-    return json.loads(res.read_text())
-
-
 def cap_value(config) -> float:
     """The run's friction cap relative to the default's: F·(0.9/dt factor)."""
     d = DrapeConfig()
@@ -62,18 +46,15 @@ def cap_value(config) -> float:
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=Path, default=ROOT / "benchmarks" / "out" / "drape_friction_cap")
-    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "img" / "drape_friction_cap.png")
-    ap.add_argument("--reuse", action="store_true", help="read results.json where it exists")
-    ap.add_argument("--only-read", action="store_true", help="run nothing: chart what exists")
-    ap.add_argument("--only", nargs="+", help="these settings only (folder names)")
+    add_arguments(ap, ROOT / "benchmarks" / "out" / "drape_friction_cap",
+                  ROOT / "docs" / "img" / "drape_friction_cap.png")
     a = ap.parse_args()
     rows, kin = [], None
     for name, extra in SETTINGS:
         if a.only and name not in a.only:
             continue
-        r = run(name, extra, a.runs, a.reuse, a.only_read)
-        if r is None:
+        r = run(name, extra.split(), a.runs, a.reuse, a.only_read)
+        if not isinstance(r, dict):                 # nothing to read, or it stopped
             continue
         wp = r["fe"]["well_posed"]
         kin = r["kinematic"]["well_posed"]

@@ -9,7 +9,12 @@ n = 70: ~25 min on these machines; the default model needs a regulariser beyond 
 
     python3 benchmarks/drape_mesh.py [--n 12 18 25 35 50] [--runs benchmarks/out/drape_mesh]
                                      [--out docs/img/drape_mesh.png] [--reuse | --only-read]
+                                     [--out-well-posed docs/img/drape_mesh_well_posed.png]
                                      [--variant LABEL "SCENE ARGS" ...]
+
+A second chart (``--out-well-posed``) has the well-posed measures against the cell size, one
+panel per series: the diagonal's yarn angle at polar 45/60/70/75/80° and the dome-side equator
+value, the fishnet's values as dashes and the paper's 35.2° (S3R) and the measured 34° marked.
 
 Each ``--variant`` is a series of its own (runs in ``<runs>/<label as a folder name>/n<N>``),
 e.g. ``--variant "shear locking below 20°" "--jamming-angle 20"``; without one, the scene's
@@ -62,6 +67,8 @@ def main():
     ap.add_argument("--runs", type=Path, default=ROOT / "benchmarks" / "out" / "drape_mesh",
                     help="one folder n<N> per run")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "img" / "drape_mesh.png")
+    ap.add_argument("--out-well-posed", type=Path,
+                    default=ROOT / "docs" / "img" / "drape_mesh_well_posed.png")
     ap.add_argument("--reuse", action="store_true", help="read results.json where it exists")
     ap.add_argument("--only-read", action="store_true",
                     help="run nothing: chart the results.json that exist (e.g. runs made by hand)")
@@ -80,11 +87,14 @@ def main():
             fe, kin = r["fe"], r["kinematic"]
             rows.append((n, 160.0 / n, fe["equator_diagonal_angle_deg"],
                          kin["equator_sampled_like_fe_deg"], kin["equator_diagonal_angle_deg"],
-                         fe["steps"], fe["wall_time_s"]))
+                         fe["steps"], fe["wall_time_s"], fe["well_posed"], kin["well_posed"]))
         print(f"{label} ({extra or 'no arguments'}):")
         print(f"{'n':>4} {'h [mm]':>7} {'FE [deg]':>9} {'fishnet alike':>14} {'steps':>7} {'wall [s]':>9}")
-        for n, h, eq, alike, lim, steps, wall in rows:
-            print(f"{n:4d} {h:7.2f} {eq:9.2f} {alike:14.2f} {steps:7d} {wall:9.1f}")
+        for n, h, eq, alike, lim, steps, wall, wp, _ in rows:
+            print(f"{n:4d} {h:7.2f} {eq:9.2f} {alike:14.2f} {steps:7d} {wall:9.1f}   diagonal at "
+                  + " / ".join(f"{x:.2f}" for x in wp["diagonal_angle_at_stations_deg"])
+                  + f", dome-side equator {wp['dome_side_equator_deg']:.2f}, lift-off "
+                  f"{wp['liftoff_polar_angle_deg']:.2f}, draw-in {1e3 * wp['corner_draw_in_m']:.2f} mm")
         for (n0, _, e0, *_), (n1, _, e1, *_) in zip(rows, rows[1:]):
             print(f"n = {n0} -> {n1}: change {e1 - e0:+.2f} deg")
         series.append((label, rows))
@@ -113,6 +123,43 @@ def main():
     ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2)
     fig.tight_layout()
     print(f"wrote {post.save_figure(fig, a.out)}")
+    well_posed_chart(plt, series, a.out_well_posed)
+
+
+def well_posed_chart(plt, series, out):
+    """The well-posed measures against the cell size, one panel per series."""
+    fig, axes = plt.subplots(1, len(series), figsize=(5.2 * len(series) + 2.0, 4.8), sharex=True,
+                             sharey=True, squeeze=False)
+    for ax, (label, rows) in zip(axes[0], series):
+        if not rows:
+            continue
+        h = [r[1] for r in rows]
+        stations = rows[0][7]["polar_stations_deg"]
+        net = rows[0][8]
+        for j, st in enumerate(stations):
+            ax.plot(h, [r[7]["diagonal_angle_at_stations_deg"][j] for r in rows], "o-",
+                    color=f"C{j}", label=f"diagonal at polar {st:.0f}°")
+            ax.axhline(net["diagonal_angle_at_stations_deg"][j], color=f"C{j}", lw=0.8, ls="--")
+        ax.plot(h, [r[7]["dome_side_equator_deg"] for r in rows], "s-", color="k",
+                label="dome-side equator value")
+        ax.axhline(net["dome_side_equator_deg"], color="k", lw=0.8, ls="--",
+                   label="fishnet (dashes, same colours)")
+        ax.axhline(35.2, color="C3", lw=0.8, ls="-.", label="paper (S3R) 35.2°")
+        ax.axhline(34.0, color="C3", lw=0.8, ls=":", label="measured 34°")
+        ax.set_ylim(28.0, 78.0)
+        for n, hh, *_ in rows:
+            ax.annotate(f"n={n}", (hh, 28.0), textcoords="offset points", xytext=(2, 4),
+                        fontsize=7)
+        ax.set_xlabel("cell size h = 160 mm / n [mm]")
+        ax.set_title(label, fontsize=9)
+    axes[0][0].invert_xaxis()
+    axes[0][0].set_ylabel("yarn angle [deg]")
+    axes[0][-1].legend(*axes[0][0].get_legend_handles_labels(), loc="center left",
+                       bbox_to_anchor=(1.02, 0.5), fontsize=7)
+    fig.suptitle("Hemisphere drape: well-posed measures against the mesh (finer to the right)",
+                 fontsize=10)
+    fig.tight_layout()
+    print(f"wrote {post.save_figure(fig, out)}")
 
 
 if __name__ == "__main__":

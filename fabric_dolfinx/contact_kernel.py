@@ -10,6 +10,10 @@ kind 0 a ball of radius R [m] about c (inverted: the space outside it), kind 1 t
 x_i − translation, the gap g = d − offset [m], and where g < 0 the penalty force −k_i·g·n and
 the friction −min(μ·|f_n|/√(|v_t|² + ε²), stick_i)·v_t with v_t the tangential part of
 v_i − v_tool, so the same formulas as ``RigidTool._forces``.
+
+:func:`elastic_friction` is the other friction law the explicit solver offers, on any tool's
+normal forces: elastic stick (a tangential spring per node, returned to the Coulomb cone), with
+no regularisation speed and no cap that depends on the step.
 """
 from __future__ import annotations
 
@@ -131,6 +135,56 @@ def _ring_sums(x, nodes, k, offset, z):
     return s, ks, lo, kmax
 
 
+def _elastic_friction(index, fn, v, v_tool, mu, kt, s_old, s_new, dt, fric, f):
+    """The elastic-stick Coulomb friction of the nodes ``index`` in contact (normal forces fn,
+    (p, 3) [N]): each node's stick displacement s_old[i] [m], turned into the tangent plane of
+    n = fn/|fn|, grows by the tangential slip Δt·v_t of the last step; the force is −kt_i·s,
+    returned to the cone μ·|fn| when it lies outside it (the slip then keeps s on the cone).
+    Writes s_new[i], fric[j] and f[j] = fn[j] + fric[j]."""
+    for j in range(index.shape[0]):
+        i = index[j]
+        fx, fy, fz = fn[j, 0], fn[j, 1], fn[j, 2]
+        F = math.sqrt(fx * fx + fy * fy + fz * fz)
+        if F > 0.0:
+            nx, ny, nz = fx / F, fy / F, fz / F
+        else:
+            nx, ny, nz = 0.0, 0.0, 0.0
+        sx, sy, sz = s_old[i, 0], s_old[i, 1], s_old[i, 2]
+        sn = sx * nx + sy * ny + sz * nz
+        vx, vy, vz = v[i, 0] - v_tool[0], v[i, 1] - v_tool[1], v[i, 2] - v_tool[2]
+        vn = vx * nx + vy * ny + vz * nz
+        sx += dt * (vx - vn * nx) - sn * nx
+        sy += dt * (vy - vn * ny) - sn * ny
+        sz += dt * (vz - vn * nz) - sn * nz
+        S = math.sqrt(sx * sx + sy * sy + sz * sz)
+        lim = mu * F / kt[i]                         # the largest stick displacement [m]
+        if S > lim:
+            r = lim / S
+            sx, sy, sz = r * sx, r * sy, r * sz
+        s_new[i, 0], s_new[i, 1], s_new[i, 2] = sx, sy, sz
+        k = kt[i]
+        fric[j, 0], fric[j, 1], fric[j, 2] = -k * sx, -k * sy, -k * sz
+        f[j, 0], f[j, 1], f[j, 2] = fx - k * sx, fy - k * sy, fz - k * sz
+
+
+def _elastic_friction_numpy(index, fn, v, v_tool, mu, kt, s_old, s_new, dt, fric, f):
+    """:func:`_elastic_friction` in numpy (the same operations, vectorised)."""
+    F = np.sqrt(np.einsum("ij,ij->i", fn, fn))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        n = np.where(F[:, None] > 0.0, fn / F[:, None], 0.0)
+    s = s_old[index]
+    vr = v[index] - v_tool
+    s += dt * (vr - np.einsum("ij,ij->i", vr, n)[:, None] * n) - np.einsum("ij,ij->i", s, n)[:, None] * n
+    S = np.sqrt(np.einsum("ij,ij->i", s, s))
+    k = kt[index]
+    lim = mu * F / k
+    over = S > lim
+    s[over] *= (lim[over] / S[over])[:, None]
+    s_new[index] = s
+    fric[:] = -k[:, None] * s
+    f[:] = fn + fric
+
+
 def _scatter_add(out, index, f):
     """out[index[j]] += f[j] row by row."""
     for j in range(index.shape[0]):
@@ -146,6 +200,7 @@ if AVAILABLE:
     _contact = numba.njit(cache=True, nogil=True)(_contact)
     _footprint = numba.njit(cache=True, nogil=True)(_footprint)
     _ring_sums = numba.njit(cache=True, nogil=True)(_ring_sums)
+    _elastic_friction = numba.njit(cache=True, nogil=True)(_elastic_friction)
 
 
 _warm = False
@@ -166,6 +221,7 @@ def warm_up():
     contact(x, x.copy(), nodes, np.zeros(3), (rows, UNION), 0.1, k, None, 0.5, 0.01, np.zeros(3))
     scatter_add(np.zeros((2, 3)), nodes, x)
     ring_sums(x, footprint(x, 0.0), k, 0.1, 0.0)
+    elastic_friction(nodes, x, x, np.zeros(3), 0.5, k, x.copy(), x.copy(), 1e-6)
     _warm = True
 
 
@@ -186,6 +242,22 @@ def contact(x, v, nodes, translation, program, offset, k, stick, mu, eps, v_tool
                          stick if use_stick else k, use_stick, float(mu), float(eps),
                          v_tool, gap, index, fn, fric, f)
     return index[:p], fn[:p], fric[:p], f[:p], gap, energy
+
+
+def elastic_friction(index, fn, v, v_tool, mu, kt, s_old, s_new, dt, kernel=None):
+    """(friction (p, 3) [N], normal plus friction (p, 3) [N]) of the elastic-stick law
+    (:func:`_elastic_friction`) on the p nodes ``index`` with normal forces fn (p, 3) [N],
+    velocities v (m, 3) [m/s] against a tool moving at v_tool (3,), friction coefficient μ,
+    tangential stiffness kt (m,) [N/m], stick displacements s_old (m, 3) [m] of the last step
+    and its length dt [s]; writes the new ones into the rows ``index`` of s_new (m, 3).
+    kernel: "numba" or "numpy" (default: numba when it is there)."""
+    p = index.shape[0]
+    fric, f = np.empty((p, 3)), np.empty((p, 3))
+    if p:
+        use = (kernel or ("numba" if AVAILABLE else "numpy")) == "numba"
+        (_elastic_friction if use else _elastic_friction_numpy)(
+            index, fn, v, v_tool, float(mu), kt, s_old, s_new, float(dt), fric, f)
+    return fric, f
 
 
 def scatter_add(out, index, f):

@@ -20,7 +20,7 @@ from mpi4py import MPI
 from . import checks, compat, energies, interrupts, law, material, params as P, post, tools as T
 from .material import FabricMaterial
 from .options import Options, option
-from .solvers.explicit import ExplicitDynamics, ExplicitInstability, ToolContact
+from .solvers.explicit import FRICTION_LAWS, ExplicitDynamics, ExplicitInstability, ToolContact
 
 #: the law's forms an explicit drape can use (the single-frame port is for the quasi-static study)
 FORMS = tuple(f for f in material.FORMS if f != "single-frame")
@@ -109,6 +109,12 @@ class FormingOptions(Options):
                                  "(1: the force that stops its sliding within a step; below 2 "
                                  "for stability); where the cap binds the drape depends on the "
                                  "step: docs/drape.md", lo=0.0, hi=2.0, lo_open=True, hi_open=True)
+    friction_law: str = option("capped", "the tools' friction: 'capped' (regularised Coulomb, "
+                               "each node's force capped at friction_cap·(m/Δt)·|v_t|) or "
+                               "'elastic' (elastic stick: a tangential spring per node as stiff "
+                               "as the contact penalty, returned to the Coulomb cone; no cap, "
+                               "no regularisation speed): docs/drape.md",
+                               choices=FRICTION_LAWS)
     stable_step: str = option("altitude", "the stable step's membrane bound: 'altitude' "
                               "(4·k/(ρ·h²) on each cell's current smallest altitude) or 'yarns' "
                               "(FabricMaterial.membrane_frequency_bound: along the yarns of the "
@@ -297,7 +303,7 @@ class ExplicitForming:
             cell_frequency_sq=mat.membrane_frequency_bound() if cfg.stable_step == "yarns" else None,
             tools=contacts,
             penalty_factor=cfg.penalty_factor, slip_velocity_m_per_s=0.01 * cfg.speed,
-            friction_cap=cfg.friction_cap,
+            friction_cap=cfg.friction_cap, friction_law=cfg.friction_law,
             damping_per_s=cfg.damping, mass_scaling=cfg.mass_scaling, fixed=fixed(V),
             gravity_m_per_s2=(0.0, 0.0, -9.81 if cfg.gravity else 0.0),
             dt_factor=cfg.dt_factor, reference_speed_m_per_s=cfg.speed,

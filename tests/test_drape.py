@@ -73,13 +73,15 @@ def test_quick_drape_contact_energy_and_apex(quick):
     assert math.isfinite(res["equator_diagonal_angle_deg"])
 
 
-def test_quick_drape_same_on_serial_copy(comm):
+@pytest.mark.parametrize("law", ["capped", "elastic"])
+def test_quick_drape_same_on_serial_copy(comm, law):
     """Parallel correctness: the first 600 steps (upper mould in contact, friction sliding) on
-    the distributed mesh and on a serial copy per rank agree to round-off. (Later the drape
-    wrinkles and the paths separate by round-off amplification.)"""
+    the distributed mesh and on a serial copy per rank agree to round-off, with either friction
+    law (the elastic one's stick displacements are per owned node). (Later the drape wrinkles
+    and the paths separate by round-off amplification.)"""
     out = []
     for c in (comm, MPI.COMM_SELF):
-        d = H.Drape(args(**QUICK), c)
+        d = H.Drape(args(**QUICK, friction_law=law), c)
         h = d.ex.run(d.t_end, max_steps=600)[-1]
         assert h.tool_work > 0 and h.friction > 0
         out.append([h.internal, h.kinetic, h.tool_work, h.friction, h.damping, h.penalty,
@@ -174,6 +176,35 @@ def test_quick_drape_with_in_plane_yarn_bending(comm):
     assert 0.0 < E_in < d.history[-1].internal
 
 
+@pytest.mark.parametrize("rim", [0.0, 0.005])
+def test_quick_drape_with_elastic_friction(quick, comm, rim):
+    """--friction-law elastic on the quick drape: it runs to the end with the energy balance
+    kept, friction does work, and every node's friction lies on or inside its Coulomb cone
+    μ·|f_n| at the end. With a sharp rim the sheet, held by full stick, is pinched where it
+    turns around the cavity's rim (its nodes there press ~0.6 mm into the upper mould, where
+    the capped law's slip keeps them within 0.1 mm); a 5 mm fillet on the rim takes the pinch
+    away: penetration within 0.1 mm (docs/drape.md, "Friction without the cap")."""
+    d = H.Drape(args(**QUICK, friction_law="elastic", rim_radius=rim), comm)
+    assert d.ex.friction_law == "elastic"
+    d.run()
+    res = d.results()
+    assert res["energy_balance_rel_tool_work"] < 0.05
+    if rim > 0:
+        assert max(res["penetration_max_mm"].values()) <= 0.1
+    assert d.history[-1].friction > 0
+    inside, total = 0, 0
+    for tc in d.ex.tools:
+        c = d.ex._last_contact[tc.tool.name]
+        ft = np.linalg.norm(c.friction_pen, axis=1)
+        fn = np.linalg.norm(c.normal_pen, axis=1)
+        inside += int(np.sum(ft <= tc.tool.friction * fn * (1 + 1e-12)))
+        total += ft.size
+    assert comm.allreduce(total, op=MPI.SUM) > 0
+    assert comm.allreduce(inside, op=MPI.SUM) == comm.allreduce(total, op=MPI.SUM)
+    with pytest.raises(ValueError, match="friction_law"):
+        args(friction_law="sticky")
+
+
 def test_quick_drape_with_the_yarns_stable_step(quick, comm):
     """--stable-step yarns (the material's bound along the reference cell's yarns) takes fewer
     steps than the altitude bound on the quick drape and keeps its contact and energy lines;
@@ -190,13 +221,14 @@ def test_quick_drape_with_the_yarns_stable_step(quick, comm):
         args(stable_step="courant")
 
 
-def test_contact_candidates_change_nothing(comm):
+@pytest.mark.parametrize("law", ["capped", "elastic"])
+def test_contact_candidates_change_nothing(comm, law):
     """Contact candidates (default margin) against a full check of every node at every step
     (--contact-margin 0): the same history, bitwise, over 1500 steps of the quick drape (the
-    upper mould and the holder in contact, friction sliding)."""
+    upper mould and the holder in contact, friction sliding), with either friction law."""
     hist = []
     for margin in (None, 0.0):
-        d = H.Drape(args(**QUICK, contact_margin=margin), comm)
+        d = H.Drape(args(**QUICK, contact_margin=margin, friction_law=law), comm)
         assert (d.ex.contact_margin > 0) == (margin is None)
         hist.append(d.ex.run(d.t_end, record_every=100, max_steps=1500))
     a, b = ([(r.step, r.internal, r.kinetic, r.penalty, r.friction, r.tool_work,

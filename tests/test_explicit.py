@@ -160,6 +160,65 @@ def test_friction_cap_takes_that_share_of_the_sliding_per_step(comm, cap):
                          friction_cap=2.0)
 
 
+def _on_incline(comm, law, tan_slope, mu, t_end=0.01):
+    """A sheet resting on a plane under gravity tilted to slope tan_slope along x, pressed in
+    by exactly its weight's normal part (so no normal bounce); returns (the solver, the range of
+    its nodes' x displacement [m] after t_end [s], the static penetration [m])."""
+    th, g = math.atan(tan_slope), 9.81
+    sm, V, u, mat, L, U = make(comm)
+    plate = T.RigidTool("plate", T.HalfSpace((0, 0, 0), (0, 0, 1)), friction=mu)
+    ex = ExplicitDynamics(u, L, U, areal_density_kg_per_m2=RHO,
+                          gravity_m_per_s2=(g * math.sin(th), 0.0, -g * math.cos(th)),
+                          cell_stiffness=mat.membrane_stiffness(), friction_law=law,
+                          tools=[ToolContact(plate, 0.29e-3)], slip_velocity_m_per_s=1e-3,
+                          contact_margin_m=0.0)
+    k_over_m = comm.allreduce(float((ex.k_pen / ex.m).max()), op=MPI.MAX)   # one value: k ∝ m
+    delta = g * math.cos(th) / k_over_m
+    u.x.array.reshape(-1, 3)[:, 2] = 0.29e-3 - delta
+    ex.run(t_end)
+    ux = ex.u_own[:, 0]
+    lo = comm.allreduce(float(ux.min()), op=MPI.MIN)
+    hi = comm.allreduce(float(ux.max()), op=MPI.MAX)
+    return ex, lo, hi, delta
+
+
+def test_elastic_friction_holds_a_sheet_on_an_incline_that_the_capped_law_lets_creep(comm):
+    """Slope 0.3 under μ = 0.5: the elastic-stick law holds the sheet (it moves less than its
+    static penetration δ, a few pm: the spring's stretch m·g·sinθ/k_t = 0.3·δ and its
+    overshoot); the regularised law creeps at about ε·tanθ/μ = 0.6 mm/s."""
+    ex, lo, hi, delta = _on_incline(comm, "elastic", 0.3, 0.5)
+    assert -1e-15 < lo <= hi < delta
+    assert hi - lo < 0.01 * delta                     # as one
+    ex, lo, hi, delta = _on_incline(comm, "capped", 0.3, 0.5)
+    assert lo > 0.3 * 0.6e-3 * 0.01                    # creep: ~6 μm in 10 ms
+
+
+@pytest.mark.parametrize("law", ["elastic", "capped"])
+def test_friction_slides_a_sheet_down_a_steep_incline_at_the_closed_form_rate(comm, law):
+    """Slope 0.6 under μ = 0.3: the sheet slides with a = g·(sinθ − μ·cosθ), so it moves
+    ½·a·t² with the elastic law (exactly μ·|f_n| once sliding). The regularised law's friction
+    μ·|f_n|·v/√(v² + ε²) lags while v is small: it slides further, by less than the
+    μ·g·cosθ·(ε/a)·t its lag adds at most (∫(1 − s/√(s² + 1)) ds = 1 over s = v/ε)."""
+    ex, lo, hi, delta = _on_incline(comm, law, 0.6, 0.3)
+    th, t = math.atan(0.6), 0.01
+    a = 9.81 * (math.sin(th) - 0.3 * math.cos(th))
+    x = 0.5 * a * t ** 2
+    if law == "elastic":
+        assert lo == pytest.approx(x, rel=1e-3)
+    else:
+        assert x < lo < x + 0.3 * 9.81 * math.cos(th) * (1e-3 / a) * t
+    assert hi - lo < 1e-9 * lo                         # the sheet slides as one
+
+
+def test_friction_law_and_stiffness_are_checked(comm):
+    sm, V, u, mat, L, U = make(comm)
+    for kw, match in (({"friction_law": "sticky"}, "friction_law must be one of"),
+                      ({"friction_law": "elastic", "friction_stiffness_factor": 1.5},
+                       r"friction_stiffness_factor must be in \(0, 1\]")):
+        with pytest.raises(ValueError, match=match):
+            ExplicitDynamics(u, L, U, areal_density_kg_per_m2=RHO, cell_stiffness=lambda: 1.0, **kw)
+
+
 class _Roller(T.Shape):
     """A shape of one's own, written in the test with ``distance`` only: a solid cylinder of
     radius r about the line x = xc, z = zc parallel to the y axis (infinitely long)."""

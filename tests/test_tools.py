@@ -189,6 +189,48 @@ def test_compiled_contact_equals_numpy(name):
             assert np.array_equal(ca.gap_index, nodes) and ca.num_nodes == m
 
 
+def _elastic_friction_by_hand(fn, v, v_tool, mu, kt, s_old, dt):
+    """The elastic-stick update of one node written out from its definition: the old stick
+    displacement turned into the tangent plane, plus the tangential slip, returned to the
+    cone |k_t·s| ≤ μ·|f_n|."""
+    n = fn / np.linalg.norm(fn)
+    P = np.eye(3) - np.outer(n, n)
+    s = P @ s_old + dt * (P @ (v - v_tool))
+    lim = mu * np.linalg.norm(fn) / kt
+    if np.linalg.norm(s) > lim:
+        s = s * lim / np.linalg.norm(s)
+    return -kt * s, s
+
+
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_elastic_friction_sticks_inside_the_cone_and_slides_on_it(kernel):
+    """Per node: the spring force of the grown stick displacement where it lies inside the
+    Coulomb cone, the cone's force μ·|f_n| along it where not; a node not in the index keeps
+    its s_new untouched; numba and numpy give the same to round-off."""
+    rng = np.random.default_rng(11)
+    m, p = 40, 30
+    index = np.sort(rng.choice(m, p, replace=False)).astype(np.int64)
+    fn = rng.normal(0.0, 1.0, (p, 3)) * rng.uniform(0.1, 5.0, (p, 1))
+    v = rng.normal(0.0, 0.2, (m, 3))
+    v_tool = np.array([0.0, 0.05, -1.0])
+    kt = rng.uniform(1e3, 1e4, m)
+    s_old = rng.normal(0.0, 2e-4, (m, 3))
+    s_new = np.full((m, 3), 7.0)
+    fric, f = CK.elastic_friction(index, fn, v, v_tool, 0.3, kt, s_old, s_new, 1e-4, kernel=kernel)
+    sticking = 0
+    for j, i in enumerate(index):
+        fr, s = _elastic_friction_by_hand(fn[j], v[i], v_tool, 0.3, kt[i], s_old[i], 1e-4)
+        assert np.allclose(fric[j], fr, rtol=1e-12, atol=1e-14)
+        assert np.allclose(s_new[i], s, rtol=1e-12, atol=1e-18)
+        assert abs(fric[j] @ fn[j]) < 1e-9 * np.linalg.norm(fn[j]) * (1.0 + np.linalg.norm(fr))
+        assert np.linalg.norm(fric[j]) <= 0.3 * np.linalg.norm(fn[j]) * (1 + 1e-12)
+        sticking += np.linalg.norm(fr) < 0.3 * np.linalg.norm(fn[j]) * (1 - 1e-9)
+    assert 0 < sticking < p                            # both branches taken
+    assert np.allclose(f, fn + fric, rtol=0, atol=1e-15)
+    rest = np.setdiff1d(np.arange(m), index)
+    assert np.all(s_new[rest] == 7.0)
+
+
 @needs_numba
 @pytest.mark.parametrize("mass", [None, 0.05])
 def test_compiled_blank_holder_equals_numpy(mass):

@@ -30,6 +30,16 @@ since then; the solver sums Δt·max|v| over its owned nodes and checks every no
 sum plus |Δx_tool| reaches half the margin (and at every recorded step, for the exact minimum
 gap), so a node left out cannot be in contact: the forces are those of the full check.
 
+Friction: ``friction_law="capped"`` is the tools' regularised Coulomb law
+f_t = −μ|f_n|·v_t/√(|v_t|² + ε²) with each node's force capped at F·(m/Δt)·|v_t|;
+``"elastic"`` is elastic stick (contact_kernel.elastic_friction): each node in contact with a
+tool carries a stick displacement s [m] in the tool's tangent plane, grown by the last step's
+tangential slip Δt·v_t, and feels −k_t·s, returned to the cone μ·|f_n| (then it slides with
+exactly μ·|f_n|). k_t = friction_stiffness_factor × the node's normal penalty k (≤ k: the
+stable step's contact bound covers it); a node leaving the contact forgets its s. A static load
+below the cone is held with no creep and no step-dependent cap. D_f is the work of the friction
+force on the sheet: it includes the spring's stored ½·k_t·|s|² (at most μ²·|f_n|²/(2·k_t)).
+
 State: a material with a stored state (the law's incremental form, yarn vectors and forces at
 the quadrature points) is passed as ``state``; its ``commit`` runs once per step, right after the
 internal force at the new position u^n, so the next force is the increment from u^n.
@@ -58,6 +68,10 @@ from .. import compat, interrupts
 from .. import contact_kernel as CK
 from .. import tools as T
 from ..checks import positive as check_positive
+
+
+#: the friction laws (module docstring)
+FRICTION_LAWS = ("capped", "elastic")
 
 
 class ExplicitInstability(RuntimeError):
@@ -136,6 +150,8 @@ class ExplicitDynamics:
     friction_cap : F in (0, 2): each node's friction is capped at F·(m/Δt)·|v_t| (F = 1: the
         force that stops its sliding within one step; the explicit damper is stable below 2).
         Where the cap binds, friction depends on Δt: a smaller step or a larger F lifts it.
+    friction_law : "capped" or "elastic" (module docstring). friction_stiffness_factor : k_t/k
+        of the elastic law, in (0, 1].
     damping_per_s : mass-proportional damping c [1/s]. gravity_m_per_s2 : (3,) [m/s²].
     fixed : sequence of (block dof indices, component): velocity components held at zero.
     dt_factor : Δt = dt_factor·Δt_est (> 0; default 0.9). reference_speed_m_per_s : v_ref of the
@@ -147,7 +163,8 @@ class ExplicitDynamics:
 
     def __init__(self, u, internal_force, energy=None, *, areal_density_kg_per_m2, state=None,
                  cell_stiffness=None, cell_frequency_sq=None, tools=(), penalty_factor=0.25,
-                 slip_velocity_m_per_s=1e-3, friction_cap=1.0,
+                 slip_velocity_m_per_s=1e-3, friction_cap=1.0, friction_law="capped",
+                 friction_stiffness_factor=1.0,
                  damping_per_s=0.0, gravity_m_per_s2=(0.0, 0.0, -9.81), mass_scaling=1.0,
                  fixed=(), dt_factor=0.9, dt_update_every=100, check_every=10,
                  reference_speed_m_per_s=1.0, min_dt_ratio=0.1, contact_margin_m=None,
@@ -171,6 +188,13 @@ class ExplicitDynamics:
         if not 0.0 < self.friction_cap < 2.0:
             raise ValueError(f"friction_cap must be in (0, 2) (the explicit friction's stability "
                              f"bound), got {friction_cap!r}")
+        if friction_law not in FRICTION_LAWS:
+            raise ValueError(f"friction_law must be one of {FRICTION_LAWS}, got {friction_law!r}")
+        self.friction_law = friction_law
+        self.kt_factor = float(friction_stiffness_factor)
+        if not 0.0 < self.kt_factor <= 1.0:
+            raise ValueError(f"friction_stiffness_factor must be in (0, 1] (k_t/k: the stable "
+                             f"step covers k), got {friction_stiffness_factor!r}")
         self.damping = check_positive("damping_per_s", damping_per_s, allow_zero=True)
         self.dt_factor = check_positive("dt_factor", dt_factor)
         self.v_ref = check_positive("reference_speed_m_per_s", reference_speed_m_per_s)
@@ -244,6 +268,14 @@ class ExplicitDynamics:
         self._x, self._fc, self._a = np.empty(shp), np.empty(shp), np.empty(shp)
         self._t1, self._vn = np.empty(shp), np.empty(shp)
         self._stick, self._stick_dt = None, None
+        # elastic friction: per tool the stick displacements (n_own, 3) [m] at the last step
+        # and at this one (the step it belongs to, and the last step's length)
+        self._elastic = self.friction_law == "elastic"
+        if self._elastic:
+            self._k_t = self.kt_factor * self.k_pen
+            self._no_stick = np.zeros(self.n_own)    # the tools' own friction capped at zero
+            self._slip = [[np.zeros(shp), np.zeros(shp)] for _ in self.tools]
+            self._slip_step, self._slip_dt = self.step_count, 0.0
         # contact candidates (module docstring): per tool, None (always every node) or a state
         if contact_margin_m is None:
             h = self._min_altitude()
@@ -350,10 +382,17 @@ class ExplicitDynamics:
         fc = self._fc
         fc.fill(0.0)
         out = {}
-        if self._stick_dt != self.dt:
-            self._stick, self._stick_dt = self.friction_cap * self.m / self.dt, self.dt
-        stick = self._stick
-        for tc, cand in zip(self.tools, self._cand):
+        if self._elastic:
+            stick = self._no_stick
+            if self.step_count != self._slip_step:  # a new step: this one's s becomes the last's
+                self._slip_step = self.step_count
+                for pair in self._slip:
+                    pair.reverse()
+        else:
+            if self._stick_dt != self.dt:
+                self._stick, self._stick_dt = self.friction_cap * self.m / self.dt, self.dt
+            stick = self._stick
+        for j, (tc, cand) in enumerate(zip(self.tools, self._cand)):
             tool = tc.tool
             c = None
             if cand is not None and not full and cand.get("use"):
@@ -379,6 +418,15 @@ class ExplicitDynamics:
                     cand["use"] = idx.size <= 0.5 * x.shape[0]
                     cand["translation"] = np.array(tool.translation(t), dtype=float)
                     cand["travel"] = self._travel
+            if self._elastic and tool.friction > 0:
+                s_old, s_new = self._slip[j]
+                s_new.fill(0.0)
+                if c.index.size:
+                    fric, f = CK.elastic_friction(c.index, c.normal_pen, v, tool.velocity(t),
+                                                  tool.friction, self._k_t, s_old, s_new,
+                                                  self._slip_dt)
+                    c.friction_pen = fric
+                    c.__dict__["_force_pen"] = f
             if c.index.size:
                 CK.scatter_add(fc, c.index, c.force_pen)
             out[tool.name] = c
@@ -448,6 +496,7 @@ class ExplicitDynamics:
             # at the first step v holds v^0 (start from rest or a given velocity): half step
             dtp = 0.0 if dt_prev is None else dt_prev
             recording = bool(record_every and n % record_every == 0) or self._E0 is None
+            self._slip_dt = dtp                     # the slip since the last step: Δt·v^{n−½}
             a, contacts = self._acceleration(arr[:nloc], v, full=recording)
             v_n = np.add(v, np.multiply(a, 0.5 * dtp, out=t1), out=self._vn)   # v at t_n (energies)
             # work / dissipation over the step (rates at t_n times the mean step)
@@ -490,6 +539,7 @@ class ExplicitDynamics:
         self.timing["step_s"] += time.perf_counter() - t_wall
         self.timing["steps"] = self.step_count
         # final record with the forces and the velocity at the end state
+        self._slip_dt = dt_prev or 0.0
         a, self._last_contact = self._acceleration(arr[:nloc], v)
         v_next = v + (dt_prev or 0.0) * a
         self._K_loc = 0.5 * float(np.sum(m * v * v_next))
