@@ -423,6 +423,13 @@ class ContactForces:
             f = self.__dict__["_force_pen"] = self.normal_pen + self.friction_pen
         return f
 
+    def set_friction(self, friction_pen, force_pen=None):
+        """Replace the friction (p, 3) [N] with another law's, and the total force with it
+        (``force_pen``: normal + friction, when the law has it already)."""
+        self.friction_pen = friction_pen
+        self.__dict__["_force_pen"] = (self.normal_pen + friction_pen if force_pen is None
+                                       else force_pen)
+
     def _full(self, a):
         m = self.gap.shape[0] if self.num_nodes < 0 else self.num_nodes
         out = np.zeros((m, 3))

@@ -425,8 +425,7 @@ class ExplicitDynamics:
                     fric, f = CK.elastic_friction(c.index, c.normal_pen, v, tool.velocity(t),
                                                   tool.friction, self._k_t, s_old, s_new,
                                                   self._slip_dt)
-                    c.friction_pen = fric
-                    c.__dict__["_force_pen"] = f
+                    c.set_friction(fric, f)
             if c.index.size:
                 CK.scatter_add(fc, c.index, c.force_pen)
             out[tool.name] = c
