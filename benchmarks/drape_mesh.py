@@ -21,8 +21,6 @@ e.g. ``--variant "shear locking below 20°" "--jamming-angle 20"``; without one,
 defaults (runs in ``<runs>/n<N>``, as before). A run that stops is left out of the chart.
 """
 import argparse
-import json
-import subprocess
 import sys
 from pathlib import Path
 
@@ -33,6 +31,7 @@ import numpy as np  # noqa: E402
 
 from fabric_dolfinx import fishnet, post  # noqa: E402
 from fabric_dolfinx.cases.drape import DrapeConfig, measures  # noqa: E402
+from drape_runs import run  # noqa: E402
 
 
 def fishnet_at_liftoff_deg():
@@ -43,22 +42,6 @@ def fishnet_at_liftoff_deg():
     th = measures.liftoff_polar_angle_deg(R, cfg.fabric().thickness_m, cfg.cavity_radius, cfg.gap)
     s, a = fishnet.fishnet_drape(side_m=cfg.blank_side_m, spacing_m=0.001, dome_radius_m=R).diagonal()
     return th, float(np.interp(np.radians(th) * R, s, np.minimum(a, 180.0 - a)))
-
-
-def run(n: int, out: Path, reuse: bool, extra=(), only_read=False) -> dict:
-    res = out / "results.json"
-    if only_read and not res.exists():
-        print(f"n = {n}: no {res}; left out of the chart", flush=True)
-        return None
-    if not ((reuse or only_read) and res.exists()):
-        cmd = [sys.executable, "-m", "fabric_dolfinx", "run", "hemisphere-drape", "--n", str(n),
-               "--frames", "0", "--out", str(out), *extra]
-        print(" ".join(cmd), flush=True)
-        rc = subprocess.run(cmd, cwd=ROOT).returncode
-        if rc != 0:                   # e.g. 4: unstable or collapsing time step (the CLI says why)
-            print(f"n = {n}: the drape stopped (exit code {rc}); left out of the chart", flush=True)
-            return None
-    return json.loads(res.read_text())
 
 
 def main():
@@ -81,8 +64,8 @@ def main():
         folder = a.runs if not a.variant else a.runs / "".join(c if c.isalnum() else "_" for c in label)
         rows = []
         for n in sorted(a.n):
-            r = run(n, folder / f"n{n}", a.reuse, extra.split(), a.only_read)
-            if r is None:
+            r = run(f"n{n}", ["--n", str(n), *extra.split()], folder, a.reuse, a.only_read)
+            if not isinstance(r, dict):               # nothing to read, or it stopped
                 continue
             fe, kin = r["fe"], r["kinematic"]
             rows.append((n, 160.0 / n, fe["equator_diagonal_angle_deg"],
